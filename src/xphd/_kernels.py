@@ -280,3 +280,16 @@ def _solve_serial(s, a, mass_bar, h_final, log_gap, h_peak, force, log_force):
 def _f_many(h, s, a, out):
     for i in prange(h.size):
         out[i] = _f_at_h(h[i], s[i], a[i])
+
+
+@njit(cache=True)
+def _f_at_t(t, s, a):
+    """f at t = ln(H - s): the form that stays exact for gaps below 1e-300."""
+    t, u, e, h = _from_t(t, s)
+    return _f(t, e, h, s, a)
+
+
+@njit(cache=True, parallel=True)
+def _f_many_t(t, s, a, out):
+    for i in prange(t.size):
+        out[i] = _f_at_t(t[i], s[i], a[i])

@@ -1,0 +1,33 @@
+# Two commands on a fresh machine with only Python: `make demo` and `make test`.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed-stamp
+STUDY ?= studies/drop-test.toml
+# CI (CI=true) also runs the slow cross-checks; locally `make test-all` does.
+PYTEST_ARGS := $(if $(CI),-m "slow or not slow",)
+
+.PHONY: test test-all demo bench clean
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+
+$(STAMP): pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e ".[test]"
+	@touch $(STAMP)
+
+test: $(STAMP)
+	$(BIN)/python -m pytest $(PYTEST_ARGS)
+
+test-all: $(STAMP)
+	$(BIN)/python -m pytest -m "slow or not slow"
+
+demo: $(STAMP)
+	$(BIN)/xphd run $(STUDY)
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/bench_solve_impact.py
+
+clean:
+	rm -rf $(VENV) build src/*.egg-info

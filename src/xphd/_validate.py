@@ -1,0 +1,46 @@
+"""Argument checks shared by the public wrappers: one clear ValueError per rule."""
+import math
+
+import numpy as np
+
+
+def _message(name, value, low, high, low_open, high_open, unit):
+    left = "(" if low_open else "["
+    right = ")" if high_open else "]"
+    lo = "-inf" if low is None else f"{low:g}"
+    hi = "inf" if high is None else f"{high:g}"
+    unit_txt = f" {unit}" if unit else ""
+    return (
+        f"{name} = {value!r}{unit_txt} is outside the allowed range "
+        f"{left}{lo}, {hi}{right}{unit_txt} (finite values only)"
+    )
+
+
+def check_range(name, value, low=None, high=None, *, low_open=True, high_open=True, unit=""):
+    """Return ``value`` as a float64 array; raise ValueError naming the first bad entry.
+
+    NaN and +-inf are always rejected; ``None`` leaves a side unbounded.
+    """
+    arr = np.asarray(value, dtype=np.float64)
+    bad = ~np.isfinite(arr)
+    if low is not None:
+        bad |= (arr <= low) if low_open else (arr < low)
+    if high is not None:
+        bad |= (arr >= high) if high_open else (arr > high)
+    if bad.any():
+        first = float(arr[bad].flat[0]) if arr.ndim else float(arr)
+        raise ValueError(_message(name, first, low, high, low_open, high_open, unit))
+    return arr
+
+
+def check_scalar(name, value, low=None, high=None, *, low_open=True, high_open=True, unit=""):
+    """Scalar twin of check_range without numpy overhead (per-trial calls)."""
+    x = float(value)
+    ok = math.isfinite(x)
+    if ok and low is not None:
+        ok = x > low if low_open else x >= low
+    if ok and high is not None:
+        ok = x < high if high_open else x <= high
+    if not ok:
+        raise ValueError(_message(name, x, low, high, low_open, high_open, unit))
+    return x

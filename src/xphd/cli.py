@@ -1,0 +1,134 @@
+"""The ``xphd`` command line.  ``main(argv)`` returns an exit code (0 ok, 2 bad input,
+130 interrupted); each subcommand is one small function."""
+import argparse
+import sys
+from pathlib import Path
+
+from . import __version__
+from .study import StudyError
+
+EXIT_OK, EXIT_ERROR, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+
+
+class CommandError(Exception):
+    """A one-line, user-facing reason to stop with exit status 2."""
+
+
+def _fmt(value, unit, digits=4):
+    if isinstance(value, str):
+        return value
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    scales = {"m": [(1e-3, "mm"), (1e-6, "um")], "N": [(1e3, "kN"), (1.0, "N")],
+              "Pa": [(1e6, "MPa"), (1e3, "kPa")], "m^2": [(1e-12, "um^2")],
+              "s": [(1e-3, "ms"), (1e-6, "us")]}
+    for scale, name in scales.get(unit, []):
+        if abs(value) >= scale * 0.999 or (unit == "m^2"):
+            return f"{value / scale:.{digits}g} {name}"
+    if unit in scales and scales[unit]:
+        scale, name = scales[unit][-1]
+        return f"{value / scale:.{digits}g} {name}"
+    return f"{value:.{digits}g}" + ("" if unit in ("1", "") else f" {unit}")
+
+
+def print_table(rows, file=None):
+    """Two-column table of (label, text)."""
+    file = file or sys.stdout
+    width = max(len(label) for label, _ in rows)
+    for label, text in rows:
+        print(f"  {label:<{width}}  {text}", file=file)
+
+
+def _summary_rows(record):
+    d, o = record["design"], record["outputs"]
+    val = lambda k: o[k]["value"]
+    return [
+        ("initial compactness sigma0", f"{d['sigma0']['value']:.4f}  (porosity "
+                                       f"{d['porosity']['value']:.1%})"),
+        ("layer thickness", _fmt(d["thickness"]["value"], "m")),
+        ("fibre diameter", _fmt(d["fibre_diameter"]["value"], "m")),
+        ("peak impact force", _fmt(val("peak_force"), "N")),
+        ("final thickness", _fmt(val("final_thickness"), "m")),
+        ("final porosity", f"{val('final_porosity'):.2%}"),
+        ("efficiency vs ideal absorber", f"{val('efficiency'):.1%}"),
+        ("peak mean contact pressure", _fmt(val("peak_mean_pressure"), "Pa")),
+        ("dimensionless mass M_bar", f"{val('mass_bar'):.4g}"),
+        ("feasible", "yes" if record["feasible"] else "NO (no feasible design found)"),
+    ]
+
+
+def cmd_run(args):
+    from .optimize import run_study
+    from .study import load_study
+
+    study = load_study(args.study)
+    if args.trials is not None and args.trials < 1:
+        raise CommandError(f"--trials: must be >= 1, got {args.trials}")
+    if args.jobs < 1:
+        raise CommandError(f"--jobs: must be >= 1, got {args.jobs}")
+    out = Path(args.out) if args.out else Path("results") / study.name
+    record = run_study(study, out_dir=out, trials=args.trials, storage_url=args.storage,
+                       jobs=args.jobs, new=args.new, progress=not args.quiet)
+    t = record["timing"]
+    print(f"study {study.name}: {record['search_trials']} search trials "
+          f"({t['search_seconds']:.2f} s search, {t['polish_seconds']:.2f} s polish); "
+          f"best design from {record['source']}:")
+    print_table(_summary_rows(record))
+    print(f"wrote {out / 'best.json'}")
+    return EXIT_OK
+
+
+def _add_run(sub):
+    p = sub.add_parser("run", help="optimise a study's design (the main job)",
+                       description="Minimise the peak impact force over the study's design box "
+                                   "with optuna, polish the best design locally and write "
+                                   "DIR/best.json. Rerunning continues the same study.")
+    p.add_argument("study", help="study file (TOML), e.g. studies/drop-test.toml")
+    p.add_argument("--trials", type=int, help="total search trials the study should hold "
+                                              "(default: the file's [search].trials)")
+    p.add_argument("--storage", help="optuna storage URL (default: a journal file in DIR)")
+    p.add_argument("--jobs", type=int, default=1, help="local worker processes (default 1)")
+    p.add_argument("--out", help="output folder DIR (default results/<name>/)")
+    p.add_argument("--new", action="store_true",
+                   help="start a new study when the file changed under an existing name")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_run)
+
+
+def build_parser():
+    parser = argparse.ArgumentParser(
+        prog="xphd",
+        description="Design liquid-imbibed porous shock absorbers (XPHD model): optimise, "
+                    "sweep, query and recommend. SI units; study files take unit strings.")
+    parser.add_argument("--version", action="version", version=f"xphd {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for add in _SUBCOMMANDS:
+        add(sub)
+    return parser
+
+
+_SUBCOMMANDS = [_add_run]
+
+
+def main(argv=None):
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse: --help / --version (0) or usage error (2)
+        return int(exc.code or 0)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return EXIT_USAGE
+    try:
+        return args.func(args)
+    except (StudyError, CommandError) as exc:
+        print(f"xphd: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("xphd: interrupted; finished work is stored, rerun the same command to continue",
+              file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,387 @@
+"""The dimensional layer: a protective-layer design in SI units.
+
+A design is (sigma0, thickness, fibre_diameter) for a drop (mass, radius,
+velocity), a liquid (viscosity) and a backing (alpha_bar), with the
+Kozeny-Carman constant k of eq. (6).  Everything here is SI.
+"""
+import math
+from dataclasses import asdict, dataclass, fields
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+
+from . import _kernels
+from ._validate import check_range, check_scalar
+from .impact import solve_impact
+
+__all__ = [
+    "DesignResult",
+    "ImpactHistory",
+    "evaluate_design",
+    "impact_history",
+    "permeability_d",
+    "mass_bar",
+    "DESIGN_UNITS",
+    "OUTPUT_UNITS",
+    "BOTTOM_OUT_POROSITY",
+]
+
+#: A design whose final porosity falls below this has squeezed out practically
+#: all its liquid: the ball then acts on the backing through a solid mat, which
+#: the XPHD model does not describe.  Such designs are flagged ``bottomed_out``.
+BOTTOM_OUT_POROSITY = 0.01
+
+#: Default densities for the areal mass [kg/m^3]: polyester fibre, water.
+FIBRE_DENSITY = 1380.0
+LIQUID_DENSITY = 1000.0
+
+#: Units of the inputs of :func:`evaluate_design`.
+DESIGN_UNITS = {
+    "sigma0": "1",
+    "thickness": "m",
+    "fibre_diameter": "m",
+    "mass": "kg",
+    "radius": "m",
+    "velocity": "m/s",
+    "viscosity": "Pa*s",
+    "kozeny_k": "1",
+    "alpha_bar": "1",
+    "fibre_density": "kg/m^3",
+    "liquid_density": "kg/m^3",
+}
+
+#: Units of every field of :class:`DesignResult`.
+OUTPUT_UNITS = {
+    "peak_force": "N",
+    "log_peak_force": "ln(N)",
+    "final_thickness": "m",
+    "stroke": "m",
+    "peak_thickness": "m",
+    "final_porosity": "1",
+    "h_final": "1",
+    "log_gap_final": "1",
+    "h_peak": "1",
+    "force_peak_bar": "1",
+    "log_force_peak_bar": "1",
+    "mass_bar": "1",
+    "permeability_d": "m^2",
+    "efficiency": "1",
+    "peak_mean_pressure": "Pa",
+    "areal_mass": "kg/m^2",
+    "bottomed_out": "1",
+}
+
+
+@dataclass(frozen=True)
+class DesignResult:
+    """What a design achieves; each field broadcast to the inputs' shape.
+
+    Attributes
+    ----------
+    peak_force : peak impact force F_S [N] (inf past the double range).
+    log_peak_force : ln(peak_force / 1 N), always finite.
+    final_thickness : h_mf, the layer thickness where the ball stops [m].
+    stroke : h_0 - h_mf, how far the ball travels into the layer [m].
+    peak_thickness : layer thickness at the force peak [m].
+    final_porosity : porosity when the ball stops, 1 - sigma0 h_0 / h_mf [-].
+    h_final, log_gap_final, h_peak : the dimensionless solution (H_mf,
+        ln(H_mf - sigma0), H_m at peak) [-].
+    force_peak_bar, log_force_peak_bar : peak F_bar_S and its logarithm [-].
+    mass_bar : M_bar = M D w_0 / (eta rho_i^2 h_0^2) [-].
+    permeability_d : D = d_f^2 / (16 k) of eq. (6) [m^2].
+    efficiency : ideal constant-force absorber over the full stroke,
+        M w_0^2 / (2 h_0 (1 - sigma0)), divided by the peak force [-], in (0, 1].
+    peak_mean_pressure : peak force over the footprint area
+        pi R*^2 = 2 pi rho_i h_0 rho_bar (1 - H_m) at the peak (eq. 9) [Pa].
+    areal_mass : mass of the imbibed layer per unit area [kg/m^2].
+    bottomed_out : final porosity below ``bottom_out_porosity`` [bool].
+    """
+
+    peak_force: np.ndarray
+    log_peak_force: np.ndarray
+    final_thickness: np.ndarray
+    stroke: np.ndarray
+    peak_thickness: np.ndarray
+    final_porosity: np.ndarray
+    h_final: np.ndarray
+    log_gap_final: np.ndarray
+    h_peak: np.ndarray
+    force_peak_bar: np.ndarray
+    log_force_peak_bar: np.ndarray
+    mass_bar: np.ndarray
+    permeability_d: np.ndarray
+    efficiency: np.ndarray
+    peak_mean_pressure: np.ndarray
+    areal_mass: np.ndarray
+    bottomed_out: np.ndarray
+
+    units = OUTPUT_UNITS
+
+    def to_dict(self):
+        """Plain dict of Python floats/bools (scalars) or lists (arrays)."""
+        out = {}
+        for key, value in asdict(self).items():
+            arr = np.asarray(value)
+            out[key] = arr.tolist()
+        return out
+
+
+def _check_design(sigma0, thickness, fibre_diameter, mass, radius, velocity, viscosity,
+                  kozeny_k, alpha_bar, fibre_density, liquid_density, check):
+    pos = dict(low=0.0)
+    return (
+        check("sigma0", sigma0, 0.0, 1.0),
+        check("thickness", thickness, unit="m", **pos),
+        check("fibre_diameter", fibre_diameter, unit="m", **pos),
+        check("mass", mass, unit="kg", **pos),
+        check("radius", radius, unit="m", **pos),
+        check("velocity", velocity, unit="m/s", **pos),
+        check("viscosity", viscosity, unit="Pa*s", **pos),
+        check("kozeny_k", kozeny_k, **pos),
+        check("alpha_bar", alpha_bar, 0.0, None, low_open=False),
+        check("fibre_density", fibre_density, unit="kg/m^3", **pos),
+        check("liquid_density", liquid_density, unit="kg/m^3", **pos),
+    )
+
+
+def permeability_d(fibre_diameter, kozeny_k):
+    """Complex permeability parameter D = d_f^2 / (16 k) of eq. (6) [m^2].
+
+    Parameters
+    ----------
+    fibre_diameter : array_like
+        Fibre diameter d_f [m].
+    kozeny_k : array_like
+        Kozeny-Carman correction factor k (5..10 in the paper) [-].
+    """
+    d = check_range("fibre_diameter", fibre_diameter, 0.0, unit="m")
+    k = check_range("kozeny_k", kozeny_k, 0.0)
+    return d * d / (16.0 * k)
+
+
+def mass_bar(*, mass, velocity, viscosity, radius, thickness, fibre_diameter, kozeny_k):
+    """Dimensionless mass M_bar = M D w_0 / (eta rho_i^2 h_0^2) (nomenclature) [-].
+
+    Parameters
+    ----------
+    mass [kg], velocity [m/s], viscosity [Pa s], radius [m], thickness [m],
+    fibre_diameter [m], kozeny_k [-] : array_like
+    """
+    d = permeability_d(fibre_diameter, kozeny_k)
+    return (np.asarray(mass, float) * d * np.asarray(velocity, float)
+            / (np.asarray(viscosity, float) * np.asarray(radius, float) ** 2
+               * np.asarray(thickness, float) ** 2))
+
+
+def evaluate_design(*, sigma0, thickness, fibre_diameter, mass, radius, velocity,
+                    viscosity, kozeny_k, alpha_bar, fibre_density=FIBRE_DENSITY,
+                    liquid_density=LIQUID_DENSITY, bottom_out_porosity=BOTTOM_OUT_POROSITY):
+    """Peak force, final thickness and the rest of what a layer design achieves.
+
+    Parameters
+    ----------
+    sigma0 : array_like
+        Initial compactness (1 - initial porosity) in (0, 1) [-].
+    thickness : array_like
+        Initial layer thickness h_0 [m].
+    fibre_diameter : array_like
+        Fibre diameter d_f [m].
+    mass : array_like
+        Impacting mass M [kg].
+    radius : array_like
+        Sphere radius rho_i [m].
+    velocity : array_like
+        Impact velocity w_0 [m/s].
+    viscosity : array_like
+        Liquid dynamic viscosity eta [Pa s].
+    kozeny_k : array_like
+        Kozeny-Carman correction factor k [-].
+    alpha_bar : array_like
+        Dimensionless complex parameter of the backing, eq. (2) (0 = rigid) [-].
+    fibre_density, liquid_density : array_like, optional
+        For the areal mass only [kg/m^3].
+    bottom_out_porosity : float, optional
+        Final porosity below which ``bottomed_out`` is set [-].
+
+    Returns
+    -------
+    DesignResult
+        See its attributes for units.  Scalars in, numpy scalars out.
+    """
+    scalar = all(np.ndim(x) == 0 for x in (sigma0, thickness, fibre_diameter, mass, radius,
+                                           velocity, viscosity, kozeny_k, alpha_bar,
+                                           fibre_density, liquid_density))
+    args = _check_design(sigma0, thickness, fibre_diameter, mass, radius, velocity,
+                         viscosity, kozeny_k, alpha_bar, fibre_density, liquid_density,
+                         check_scalar if scalar else check_range)
+    s, h0, df, m, r, w0, eta, k, a, rho_f, rho_l = (np.asarray(x, float) for x in args)
+    d = df * df / (16.0 * k)
+    mbar = m * d * w0 / (eta * r * r * h0 * h0)
+    sol = solve_impact(s, a, mbar)
+    force_scale = eta * r * r * h0 * w0 / d  # F_S = force_scale * F_bar_S, eq. (18)
+    with np.errstate(over="ignore"):
+        log_force = np.log(force_scale) + sol.log_force_peak
+        force = np.where(np.isfinite(sol.force_peak), force_scale * sol.force_peak,
+                         np.exp(log_force))
+        # porosity from the gap's logarithm: exact also when H_mf rounds to sigma0
+        porosity = np.exp(sol.log_gap_final) / sol.h_final
+        efficiency = np.exp(np.log(mbar) - sol.log_force_peak) / (2.0 * (1.0 - s))
+        hp = sol.h_peak
+        rho_p = 1.0 + a * (1.0 - hp) / hp
+        area = 2.0 * np.pi * r * h0 * rho_p * (1.0 - hp)
+        pressure = force / area
+    values = dict(
+        peak_force=force,
+        log_peak_force=log_force,
+        final_thickness=h0 * sol.h_final,
+        stroke=h0 * (1.0 - sol.h_final),
+        peak_thickness=h0 * hp,
+        final_porosity=porosity,
+        h_final=sol.h_final,
+        log_gap_final=sol.log_gap_final,
+        h_peak=hp,
+        force_peak_bar=sol.force_peak,
+        log_force_peak_bar=sol.log_force_peak,
+        mass_bar=mbar,
+        permeability_d=d,
+        efficiency=efficiency,
+        peak_mean_pressure=pressure,
+        areal_mass=h0 * (s * rho_f + (1.0 - s) * rho_l),
+        bottomed_out=porosity < bottom_out_porosity,
+    )
+    shape = np.broadcast_shapes(*(np.shape(v) for v in values.values()))
+    if scalar:
+        values = {key: np.asarray(v)[()] for key, v in values.items()}
+    else:
+        values = {key: np.broadcast_to(v, shape).copy() for key, v in values.items()}
+    return DesignResult(**values)
+
+
+@dataclass(frozen=True)
+class ImpactHistory:
+    """The impact against time for one design (SI).
+
+    Attributes
+    ----------
+    time : numpy.ndarray
+        Time since first contact [s].
+    thickness : numpy.ndarray
+        Minimum layer thickness h_m under the ball [m].
+    velocity : numpy.ndarray
+        Ball velocity w [m/s].
+    force : numpy.ndarray
+        Impact force F_S [N].
+    time_to_peak : float
+        Time of the peak force [s].
+    peak_force : float
+        Peak impact force [N].
+    pulse_duration : float
+        End time of the record [s]: the later of (a) 99 % of the final stroke
+        h_0 - h_mf done and (b) the force back below 1 % of its peak after the
+        peak.  The ball reaches h_mf only after infinite time (w vanishes
+        linearly there, MODEL.md trap 4), so a finite definition is needed;
+        (b) matters when the layer bottoms out and the peak comes after (a).
+    final_thickness : float
+        h_mf, approached as time goes to infinity [m].
+    """
+
+    time: np.ndarray
+    thickness: np.ndarray
+    velocity: np.ndarray
+    force: np.ndarray
+    time_to_peak: float
+    peak_force: float
+    pulse_duration: float
+    final_thickness: float
+
+    units = {"time": "s", "thickness": "m", "velocity": "m/s", "force": "N",
+             "time_to_peak": "s", "peak_force": "N", "pulse_duration": "s",
+             "final_thickness": "m"}
+
+
+def impact_history(*, sigma0, thickness, fibre_diameter, mass, radius, velocity,
+                   viscosity, kozeny_k, alpha_bar, points=400):
+    """Force, layer thickness and velocity against time for one design.
+
+    Time follows from dt = -h_0 dH_m / w along the closed-form velocity (17),
+    integrated in t = ln(H_m - sigma0) by an adaptive Runge-Kutta (DOP853,
+    rtol 1e-11) up to the end point defined in :class:`ImpactHistory`.
+
+    Parameters
+    ----------
+    sigma0 [-], thickness [m], fibre_diameter [m], mass [kg], radius [m],
+    velocity [m/s], viscosity [Pa s], kozeny_k [-], alpha_bar [-] : float
+        As for :func:`evaluate_design` (scalars).
+    points : int, optional
+        Number of samples returned (>= 10) [-].
+
+    Returns
+    -------
+    ImpactHistory
+    """
+    s, h0, df, m, r, w0, eta, k, a, _, _ = _check_design(
+        sigma0, thickness, fibre_diameter, mass, radius, velocity, viscosity, kozeny_k,
+        alpha_bar, FIBRE_DENSITY, LIQUID_DENSITY, check_scalar)
+    points = int(points)
+    if points < 10:
+        raise ValueError(f"points = {points} is outside the allowed range [10, inf)")
+    d = df * df / (16.0 * k)
+    mbar = m * d * w0 / (eta * r * r * h0 * h0)
+    c_lift = math.pi * s * s / (2.0 * (1.0 - s) ** 2)
+    c = c_lift / mbar
+    h_mf, t_mf, h_p, _, log_f_p = _kernels._solve_one(s, a, mbar)
+    force_scale = eta * r * r * h0 * w0 / d
+    t_top = math.log1p(-s)
+    t_peak = math.log(h_p - s) if h_p > s else t_mf + 1.0
+
+    def v_of(t):
+        return 1.0 + c * _kernels._f_at_t(t, s, a)
+
+    def log_force(t):  # ln F_bar_S(t) = ln C + 2 ln q - t + ln v
+        u = math.exp(t)
+        e = (1.0 - s) - u
+        h = s + u
+        q = e * (1.0 + a * e / h)
+        return math.log(c_lift) + 2.0 * math.log(q) - t + math.log(v_of(t))
+
+    # (a) 99 % of the final stroke
+    u_a = (1.0 - s) - 0.99 * (1.0 - h_mf)
+    t_a = math.log(u_a) if u_a > 0.0 else t_mf
+    # (b) force back to 1 % of the peak, between the bottom and the peak
+    level = log_f_p + math.log(0.01)
+    lo = t_mf + 1e-12 * max(1.0, abs(t_mf))
+    if lo < t_peak and log_force(lo) < level:
+        t_b = brentq(lambda t: log_force(t) - level, lo, t_peak, xtol=1e-14, rtol=1e-15)
+    else:
+        t_b = lo
+    t_end = min(t_a, t_b) if t_b < t_peak else t_a
+
+    def rhs(t, y):  # d time / dt (t = ln gap, decreasing)
+        return [-(h0 / w0) * math.exp(t) / v_of(t)]
+
+    sol = solve_ivp(rhs, (t_top, t_end), [0.0], method="DOP853", rtol=1e-11,
+                    atol=1e-30, dense_output=True)
+    # samples: uniform in stroke for the bulk, geometric towards the bottom/peak
+    stroke_end = (1.0 - s) - math.exp(t_end)
+    e_grid = np.linspace(0.0, stroke_end, points // 2)
+    t_bulk = np.log((1.0 - s) - e_grid[1:-1])
+    span = (t_bulk[-1] if len(t_bulk) else t_top) - t_mf
+    t_deep = t_mf + np.geomspace(span, t_end - t_mf, points - len(t_bulk) - 1)
+    t_grid = np.unique(np.concatenate([[t_top], t_bulk, t_deep, [t_peak]]))[::-1]
+    t_grid = t_grid[(t_grid <= t_top) & (t_grid >= t_end)]
+    time = sol.sol(t_grid)[0]
+    vel = np.array([v_of(t) for t in t_grid])
+    with np.errstate(over="ignore"):
+        force = force_scale * np.exp([log_force(t) if t < t_top else -np.inf for t in t_grid])
+    h_grid = s + np.exp(t_grid)
+    return ImpactHistory(
+        time=time,
+        thickness=h0 * h_grid,
+        velocity=w0 * vel,
+        force=force,
+        time_to_peak=float(sol.sol(t_peak)[0]),
+        peak_force=float(force_scale * math.exp(log_f_p)) if log_f_p < 700 else math.inf,
+        pulse_duration=float(sol.sol(t_end)[0]),
+        final_thickness=h0 * h_mf,
+    )

@@ -1,0 +1,98 @@
+"""The impact solution: final thickness H_mf and the peak impact force (eq. 18)."""
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _kernels
+from ._validate import check_range, check_scalar
+
+__all__ = ["ImpactSolution", "solve_impact", "MODEL_DOMAIN"]
+
+#: Ranges over which the solver is tested against a 60-digit reference
+#: (the solver accepts any sigma0 in (0, 1), alpha_bar >= 0, mass_bar > 0).
+MODEL_DOMAIN = {
+    "sigma0": (0.005, 0.95),
+    "alpha_bar": (0.0, 10.0),
+    "mass_bar": (1e-8, 1e3),
+}
+
+
+@dataclass(frozen=True)
+class ImpactSolution:
+    """Outputs of :func:`solve_impact`, each broadcast to the inputs' shape.
+
+    Attributes
+    ----------
+    h_final : numpy.ndarray
+        H_mf = h_mf / h_0, the final (minimum) dimensionless thickness where
+        w = 0 [-].  Equals sigma0 when the gap underflows double precision.
+    log_gap_final : numpy.ndarray
+        ln(H_mf - sigma0), finite even when the gap is far below 1e-300 [-].
+    h_peak : numpy.ndarray
+        H_m at the peak of the impact force [-].
+    force_peak : numpy.ndarray
+        Peak dimensionless impact force F_bar_S (eq. 18) [-]; inf on overflow.
+    log_force_peak : numpy.ndarray
+        ln of the peak dimensionless impact force, always finite [-].
+    """
+
+    h_final: np.ndarray
+    log_gap_final: np.ndarray
+    h_peak: np.ndarray
+    force_peak: np.ndarray
+    log_force_peak: np.ndarray
+
+
+def _check_scalars(sigma0, alpha_bar, mass_bar):
+    return (
+        check_scalar("sigma0", sigma0, 0.0, 1.0),
+        check_scalar("alpha_bar", alpha_bar, 0.0, None, low_open=False),
+        check_scalar("mass_bar", mass_bar, 0.0, None),
+    )
+
+
+def solve_impact(sigma0, alpha_bar, mass_bar):
+    """Solve the impact of eq. (18): final thickness and peak force.
+
+    Works in t = ln(H_m - sigma0) (MODEL.md, trap 1): Newton on w/w_0 = 0 for
+    H_mf, then safeguarded Newton on d ln F_bar_S / dt = 0 for the single peak,
+    both to full double precision.  Vectorised over points with Numba threads.
+
+    Parameters
+    ----------
+    sigma0 : array_like
+        Initial compactness in (0, 1) [-].
+    alpha_bar : array_like
+        Dimensionless complex parameter of the plastic body, >= 0 [-].
+    mass_bar : array_like
+        Dimensionless mass M_bar = M D w_0 / (eta rho_i^2 h_0^2), > 0 [-].
+
+    Returns
+    -------
+    ImpactSolution
+        Arrays (numpy scalars for scalar input) ``h_final``, ``log_gap_final``,
+        ``h_peak``, ``force_peak``, ``log_force_peak``, all [-].
+
+    Raises
+    ------
+    ValueError
+        If an argument is NaN, infinite or outside its range.
+    """
+    if np.ndim(sigma0) == 0 and np.ndim(alpha_bar) == 0 and np.ndim(mass_bar) == 0:
+        values = _kernels._solve_one(*_check_scalars(sigma0, alpha_bar, mass_bar))
+        return ImpactSolution(*(np.float64(v) for v in values))
+    s = check_range("sigma0", sigma0, 0.0, 1.0)
+    a = check_range("alpha_bar", alpha_bar, 0.0, None, low_open=False)
+    m = check_range("mass_bar", mass_bar, 0.0, None)
+    s, a, m = np.broadcast_arrays(s, a, m)
+    shape = s.shape
+    flat = [np.ascontiguousarray(x).ravel() for x in (s, a, m)]
+    outs = [np.empty(flat[0].size) for _ in range(5)]
+    _kernels._solve_many(*flat, *outs)
+    return ImpactSolution(*(o.reshape(shape) for o in outs))
+
+
+def solve_impact_scalar(sigma0, alpha_bar, mass_bar):
+    """Unchecked scalar fast path: tuple (h_final, log_gap_final, h_peak,
+    force_peak, log_force_peak) for already validated floats (a few microseconds)."""
+    return _kernels._solve_one(float(sigma0), float(alpha_bar), float(mass_bar))

@@ -1,0 +1,447 @@
+"""Optimisation studies: optuna's search over the design box, then a local polish.
+
+The objective is ln(peak impact force / 1 N).  A design is infeasible when it
+bottoms out (final porosity < BOTTOM_OUT_POROSITY) or breaks a study
+constraint; constraints are passed to the sampler as optuna constraint values
+(<= 0 is feasible), in logarithmic form so that every one has the same scale.
+
+Optuna's per-trial overhead (~1 ms) dwarfs the model (~1 us), so trials are
+asked and told in batches and evaluated together; the best feasible design
+is then polished with SLSQP and stored as one more trial (source "polish").
+"""
+import datetime as _dt
+import json
+import logging
+import math
+import multiprocessing
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+import optuna
+from optuna.distributions import FloatDistribution
+from optuna.trial import TrialState
+from scipy.optimize import minimize
+
+from . import __version__
+from .design import BOTTOM_OUT_POROSITY, OUTPUT_UNITS, evaluate_design
+from .study import CONSTRAINTS, DESIGN_VARIABLES, StudyError
+
+__all__ = ["run_study", "open_optuna_study", "best_design", "objective", "violations",
+           "polish", "StudyMismatch", "DESIGN_UNITS_OUT"]
+
+STALE_SECONDS = 120.0  # a RUNNING trial older than this was left by a dead worker
+DESIGN_UNITS_OUT = {"sigma0": "1", "thickness": "m", "fibre_diameter": "m"}
+_SOURCE = "source"
+
+optuna.logging.set_verbosity(optuna.logging.WARNING)
+
+
+class StudyMismatch(StudyError):
+    """The storage holds this study name made from different study-file content."""
+
+
+# --- the objective -------------------------------------------------------------------
+
+def evaluate(study, params):
+    """evaluate_design for a dict of design arrays (free and fixed variables)."""
+    full = {k: params.get(k, study.box[k][0]) for k in DESIGN_VARIABLES}
+    return evaluate_design(**full, **study.scenario_kwargs())
+
+
+def violations(study, result):
+    """Constraint values (<= 0 feasible), shape (n_constraints, ...): bottoming out first."""
+    log_porosity = result.log_gap_final - np.log(result.h_final)
+    rows = [math.log(BOTTOM_OUT_POROSITY) - log_porosity]
+    for name, limit in study.constraints.items():
+        field, kind = CONSTRAINTS[name]
+        if field == "final_porosity":
+            value = log_porosity
+        elif field == "peak_force":
+            value = result.log_peak_force
+        else:
+            value = np.log(getattr(result, field))
+        rows.append(value - math.log(limit) if kind == "max" else math.log(limit) - value)
+    return np.array(rows, dtype=float)
+
+
+def objective(study, params):
+    """(ln peak force [ln N], constraint values, DesignResult) for design arrays."""
+    result = evaluate(study, params)
+    return np.asarray(result.log_peak_force, float), violations(study, result), result
+
+
+# --- optuna plumbing ---------------------------------------------------------------
+
+def distributions(study):
+    """Optuna distributions of the free design variables (fibre diameter on a log scale)."""
+    out = {}
+    for key in study.free_variables():
+        low, high = study.box[key]
+        out[key] = FloatDistribution(low, high, log=(key == "fibre_diameter"))
+    return out
+
+
+def constraint_names(study):
+    """Names of the optuna constraint values: bottoming out, then the study's."""
+    return ["bottom_out", *study.constraints]
+
+
+def make_sampler(name, seed):
+    if name == "tpe":
+        # constraints reach TPE through Trial.set_constraint
+        return optuna.samplers.TPESampler(seed=seed, multivariate=True, constant_liar=True,
+                                          n_startup_trials=20)
+    if name == "random":
+        return optuna.samplers.RandomSampler(seed=seed)
+    if name == "cmaes":
+        return optuna.samplers.CmaEsSampler(seed=seed, n_startup_trials=20)
+    if name == "qmc":
+        return optuna.samplers.QMCSampler(seed=seed, scramble=True)
+    raise ValueError(f"unknown sampler {name!r}")
+
+
+def storage_for(out_dir, url=None):
+    """The optuna storage: ``url`` when given, else a journal file in ``out_dir``.
+
+    The journal is append-only with a file lock: a kill mid-write loses at most
+    the record being written, never a finished trial, and several local
+    processes can share it.
+    """
+    if url:
+        if url.startswith(("sqlite", "postgresql", "mysql")):
+            return optuna.storages.RDBStorage(url, heartbeat_interval=10, grace_period=30)
+        return url
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    backend = optuna.storages.journal.JournalFileBackend(str(out_dir / "optuna.journal"))
+    return optuna.storages.journal.JournalStorage(backend)
+
+
+def optuna_study_name(study):
+    return f"{study.name}@{study.content_hash[:12]}"
+
+
+def open_optuna_study(study, storage, *, new=False, seed_offset=0):
+    """Create or load the optuna study for ``study``; refuse changed content.
+
+    The optuna name carries the content hash; if the storage holds the same
+    study name with another hash and not this one, the file changed: refuse
+    unless ``new`` (the old study stays in the storage, untouched).
+    """
+    name = optuna_study_name(study)
+    names = optuna.study.get_all_study_names(storage)
+    if name not in names:
+        others = [n for n in names if n.rsplit("@", 1)[0] == study.name]
+        if others and not new:
+            raise StudyMismatch(
+                f"{study.path}: the storage already holds study '{study.name}' made from "
+                f"different content ({others[-1].rsplit('@', 1)[1]} vs "
+                f"{study.content_hash[:12]}); pass --new to start a new study beside it"
+            )
+    sampler = make_sampler(study.search["sampler"], study.search["seed"] + seed_offset)
+    opt = optuna.create_study(study_name=name, storage=storage, sampler=sampler,
+                              direction="minimize", load_if_exists=True)
+    if "content_hash" not in opt.user_attrs:
+        opt.set_user_attr("content_hash", study.content_hash)
+        opt.set_user_attr("study_name", study.name)
+        opt.set_user_attr("study_text", study.text)
+        opt.set_user_attr("xphd_version", __version__)
+    return opt
+
+
+def _counted(trial):
+    return (trial.user_attrs.get(_SOURCE) == "search"
+            and trial.state in (TrialState.COMPLETE, TrialState.RUNNING))
+
+
+def _fail_stale(opt):
+    """Fail RUNNING trials left by a dead worker (our trials take microseconds)."""
+    now = _dt.datetime.now()
+    for trial in opt.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+        started = trial.datetime_start
+        if started is not None and (now - started).total_seconds() > STALE_SECONDS:
+            try:
+                opt._storage.set_trial_user_attr(trial._trial_id, "stale", True)
+                opt._storage.set_trial_state_values(trial._trial_id, TrialState.FAIL)
+            except Exception:  # another worker got there first
+                pass
+
+
+def search_count(opt):
+    return sum(1 for t in opt.get_trials(deepcopy=False) if _counted(t)
+               and (t.state == TrialState.COMPLETE))
+
+
+def _search_loop(study, opt, target, batch, on_progress=None):
+    """Ask/evaluate/tell in batches until ``target`` search trials exist.
+
+    The budget is exact across processes: a trial is evaluated only if fewer
+    than ``target`` counted trials carry a smaller number (numbers are assigned
+    by the storage in order); a surplus trial is told FAIL as over budget.
+    """
+    dists = distributions(study)
+    _fail_stale(opt)
+    while True:
+        trials = opt.get_trials(deepcopy=False)
+        remaining = target - sum(1 for t in trials if _counted(t))
+        if remaining <= 0:
+            return
+        asked = []
+        try:
+            for _ in range(min(batch, remaining)):
+                trial = opt.ask(dists)
+                trial.set_user_attr(_SOURCE, "search")
+                asked.append(trial)
+            snapshot = sorted(t.number for t in opt.get_trials(deepcopy=False) if _counted(t))
+            keep = [t for t in asked if np.searchsorted(snapshot, t.number) < target]
+            for trial in asked:
+                if trial not in keep:
+                    trial.set_user_attr("over_budget", True)
+                    opt.tell(trial, state=TrialState.FAIL)
+            if keep:
+                params = {k: np.array([t.params[k] for t in keep]) for k in dists}
+                values, cons, _ = objective(study, params)
+                names = constraint_names(study)
+                for i, trial in enumerate(keep):
+                    for name, value in zip(names, cons[:, i]):
+                        trial.set_constraint(name, float(value))
+                    opt.tell(trial, float(values[i]))
+            over_budget = len(keep) < len(asked)
+            asked = []
+            if on_progress:
+                on_progress()
+            if over_budget:
+                return
+        finally:
+            for trial in asked:  # interrupted mid-batch: leave nothing RUNNING
+                try:
+                    trial.set_user_attr("interrupted", True)
+                    opt.tell(trial, state=TrialState.FAIL)
+                except Exception:
+                    pass
+
+
+def _feasible(trial):
+    cons = trial.constraints
+    return bool(cons) and all(c <= 0 for c in cons.values())
+
+
+def best_trial(opt):
+    """The best feasible COMPLETE trial, or the least infeasible when none is feasible."""
+    done = [t for t in opt.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))]
+    if not done:
+        return None
+    feasible = [t for t in done if _feasible(t)]
+    if feasible:
+        return min(feasible, key=lambda t: t.value)
+    return min(done, key=lambda t: (max(t.constraints.values(), default=math.inf), t.value))
+
+
+# --- local polish -------------------------------------------------------------------
+
+def _to_unit(study, key, x):
+    low, high = study.box[key]
+    if key == "fibre_diameter":
+        return (math.log(x) - math.log(low)) / (math.log(high) - math.log(low))
+    return (x - low) / (high - low)
+
+
+def _from_unit(study, key, z):
+    low, high = study.box[key]
+    z = min(max(z, 0.0), 1.0)
+    if key == "fibre_diameter":
+        return math.exp(math.log(low) + z * (math.log(high) - math.log(low)))
+    return low + z * (high - low)
+
+
+def polish(study, start, *, extra_starts=()):
+    """SLSQP from ``start`` (and ``extra_starts``) in the unit box; returns (params, value).
+
+    Variables are scaled to [0, 1] (log scale for fibre diameter); constraints
+    as in :func:`violations`.  Returns the best feasible point found, or None.
+    """
+    free = study.free_variables()
+    if not free:
+        return None
+
+    def unpack(z):
+        return {k: np.float64(_from_unit(study, k, zi)) for k, zi in zip(free, z)}
+
+    cache = {}
+
+    def evaluate_z(z):
+        key = tuple(np.round(z, 15))
+        if key not in cache:
+            value, cons, _ = objective(study, unpack(z))
+            cache[key] = (float(value), -np.asarray(cons, float))
+        return cache[key]
+
+    best = None
+    for start_params in (start, *extra_starts):
+        z0 = np.array([_to_unit(study, k, start_params[k]) for k in free])
+        res = minimize(lambda z: evaluate_z(z)[0], z0, method="SLSQP",
+                       bounds=[(0.0, 1.0)] * len(free),
+                       constraints=[{"type": "ineq", "fun": lambda z: evaluate_z(z)[1]}],
+                       options={"ftol": 1e-14, "maxiter": 300, "eps": 1e-9})
+        z = np.clip(res.x, 0.0, 1.0)
+        value, cons = evaluate_z(z)
+        if np.all(cons >= -1e-12) and (best is None or value < best[1]):
+            best = ({k: float(v) for k, v in unpack(z).items()}, value)
+    return best
+
+
+# --- the run -----------------------------------------------------------------------
+
+def _worker(study_path, storage_url, out_dir, target, batch, seed_offset, new):
+    from .study import load_study
+
+    study = load_study(study_path)
+    storage = storage_for(out_dir, storage_url)
+    opt = open_optuna_study(study, storage, new=new, seed_offset=seed_offset)
+    _search_loop(study, opt, target, batch)
+
+
+def _run_parallel(study, storage_url, out_dir, target, batch, jobs, new, progress):
+    ctx = multiprocessing.get_context("spawn")
+    procs = [ctx.Process(target=_worker,
+                         args=(study.path, storage_url, str(out_dir), target, batch, i + 1, new))
+             for i in range(jobs)]
+    for p in procs:
+        p.start()
+    try:
+        while any(p.is_alive() for p in procs):
+            time.sleep(0.2)
+            if progress:
+                progress()
+    except KeyboardInterrupt:
+        for p in procs:
+            p.terminate()
+        raise
+    finally:
+        for p in procs:
+            p.join()
+    bad = [p.exitcode for p in procs if p.exitcode]
+    if bad:
+        raise RuntimeError(f"{len(bad)} worker process(es) failed (exit codes {bad})")
+
+
+def design_record(study, params, result, *, source, opt, trials):
+    """The JSON-ready record of a design: values with units, provenance."""
+    design = {k: {"value": float(params.get(k, study.box[k][0])), "unit": DESIGN_UNITS_OUT[k]}
+              for k in DESIGN_VARIABLES}
+    design["porosity"] = {"value": 1.0 - design["sigma0"]["value"], "unit": "1"}
+    outputs = {}
+    for key, unit in OUTPUT_UNITS.items():
+        v = np.asarray(getattr(result, key)).item()
+        outputs[key] = {"value": v if not isinstance(v, float) or math.isfinite(v) else str(v),
+                        "unit": unit}
+    scenario = {k: v for k, v in study.scenario.items()}
+    return {
+        "study": study.name,
+        "study_file": study.path,
+        "content_hash": study.content_hash,
+        "xphd_version": __version__,
+        "optuna_study": optuna_study_name(study),
+        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "source": source,
+        "search_trials": trials,
+        "feasible": bool(np.all(violations(study, result) <= 0)),
+        "design": design,
+        "outputs": outputs,
+        "scenario": scenario,
+        "constraints": study.constraints,
+    }
+
+
+def write_json_atomic(path, data):
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(json.dumps(data, indent=2, default=str) + "\n", encoding="utf-8")
+    os.replace(tmp, path)
+
+
+def best_design(study, opt):
+    """(params, DesignResult, source) of the study's best feasible trial (polish included)."""
+    trial = best_trial(opt)
+    if trial is None:
+        return None
+    params = {k: np.float64(trial.params[k]) for k in trial.params}
+    result = evaluate(study, params)
+    return params, result, trial.user_attrs.get(_SOURCE, "search")
+
+
+def run_study(study, *, out_dir, trials=None, storage_url=None, jobs=1, new=False,
+              progress=True):
+    """Run (or continue) the optimisation of ``study``; write best.json; return its record.
+
+    ``trials`` is the total number of search trials the study should hold
+    (default: the study file's); a rerun continues towards it, so a larger
+    value adds trials to the same study.
+    """
+    target = int(trials if trials is not None else study.search["trials"])
+    batch = study.search["batch"]
+    out_dir = Path(out_dir)
+    storage = storage_for(out_dir, storage_url)
+    opt = open_optuna_study(study, storage, new=new)
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=target, desc=f"{study.name}: trials", unit="trial", leave=False,
+                   disable=None)
+        bar.update(min(target, search_count(opt)))
+
+    def show():
+        if bar is not None:
+            bar.update(max(0, min(target, search_count(opt)) - bar.n))
+
+    started = time.perf_counter()
+    try:
+        if jobs > 1:
+            _run_parallel(study, storage_url, out_dir, target, batch, jobs, new, show)
+        else:
+            _search_loop(study, opt, target, batch, on_progress=show)
+    finally:
+        if bar is not None:
+            show()
+            bar.close()
+    search_seconds = time.perf_counter() - started
+    best = best_design(study, opt)
+    if best is None:
+        raise StudyError(f"{study.path}: the study has no finished trial")
+    params, result, source = best
+    polish_seconds = 0.0
+    if study.search["polish"]:
+        t0 = time.perf_counter()
+        polished = _polish_and_store(study, opt, params)
+        polish_seconds = time.perf_counter() - t0
+        if polished is not None:
+            params, result, source = polished
+    record = design_record(study, params, result, source=source, opt=opt,
+                           trials=search_count(opt))
+    record["timing"] = {"search_seconds": search_seconds, "polish_seconds": polish_seconds}
+    write_json_atomic(out_dir / "best.json", record)
+    return record
+
+
+def _polish_and_store(study, opt, params):
+    """Polish from the best few feasible trials; store an improvement as a trial."""
+    done = sorted((t for t in opt.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
+                   if _feasible(t)), key=lambda t: t.value)
+    starts = [dict(t.params) for t in done[1:4]]
+    best_value = done[0].value if done else math.inf
+    found = polish(study, {k: float(v) for k, v in params.items()}, extra_starts=starts)
+    if found is None or found[1] >= best_value - 1e-15:
+        return None
+    new_params, value = found
+    arrays = {k: np.float64(v) for k, v in new_params.items()}
+    _, cons, result = objective(study, arrays)
+    trial = optuna.trial.create_trial(
+        params=new_params, distributions=distributions(study), value=value,
+        user_attrs={_SOURCE: "polish"},
+        system_attrs={f"constraints:{n}": float(c) for n, c in zip(constraint_names(study), cons)})
+    opt.add_trial(trial)
+    return arrays, result, "polish"

@@ -1,0 +1,430 @@
+"""Study files (TOML): the design problem, its search box and its search.
+
+Plain numbers are SI; strings carry units ("264 g", "1 mPa*s", "20 um").
+Every error is a :class:`StudyError` whose message is one line naming the
+file, the key and the rule.
+"""
+import hashlib
+import json
+import math
+import tomllib
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+
+from .impact import MODEL_DOMAIN
+
+__all__ = ["StudyError", "Study", "load_study", "parse_study", "SAMPLERS", "STANDARD_GRAVITY"]
+
+STANDARD_GRAVITY = 9.80665  # m/s^2
+SAMPLERS = ("tpe", "random", "cmaes", "qmc")
+DESIGN_VARIABLES = ("sigma0", "thickness", "fibre_diameter")
+SCENARIO_KEYS = ("mass", "velocity", "alpha_bar", "kozeny_k", "viscosity")
+
+
+class StudyError(ValueError):
+    """A study file that cannot be used; ``str(err)`` is the one-line reason."""
+
+
+# key -> (pint dimensionality or None for dimensionless, SI unit for messages)
+_DIMENSIONS = {
+    "mass": ("[mass]", "kg"),
+    "radius": ("[length]", "m"),
+    "velocity": ("[length] / [time]", "m/s"),
+    "drop_height": ("[length]", "m"),
+    "viscosity": ("[mass] / [length] / [time]", "Pa*s"),
+    "density": ("[mass] / [length] ** 3", "kg/m^3"),
+    "fibre_density": ("[mass] / [length] ** 3", "kg/m^3"),
+    "kozeny_k": (None, "1"),
+    "alpha_bar": (None, "1"),
+    "sigma0": (None, "1"),
+    "thickness": ("[length]", "m"),
+    "fibre_diameter": ("[length]", "m"),
+    "min_final_porosity": (None, "1"),
+    "max_peak_pressure": ("[mass] / [length] / [time] ** 2", "Pa"),
+    "max_areal_mass": ("[mass] / [length] ** 2", "kg/m^2"),
+    "max_stroke": ("[length]", "m"),
+    "max_peak_force": ("[mass] * [length] / [time] ** 2", "N"),
+}
+
+# the sections and keys a study file may hold
+_SCHEMA = {
+    "impactor": {"mass", "radius", "velocity", "drop_height", "name"},
+    "fluid": {"viscosity", "density", "name"},
+    "layer": {"kozeny_k", "fibre_density", "name"},
+    "backing": {"alpha_bar", "name"},
+    "design": set(DESIGN_VARIABLES),
+    "search": {"trials", "sampler", "seed", "batch", "polish"},
+    "constraints": {"min_final_porosity", "max_peak_pressure", "max_areal_mass",
+                    "max_stroke", "max_peak_force"},
+    "sweep": set(DESIGN_VARIABLES) | {"chunk", "compression"},
+    "robustness": {"alpha_bar", "kozeny_k", "points"},
+}
+_TOP_LEVEL = {"name", "description"}
+
+#: Constraint name -> (DesignResult field, "min" or "max")
+CONSTRAINTS = {
+    "min_final_porosity": ("final_porosity", "min"),
+    "max_peak_pressure": ("peak_mean_pressure", "max"),
+    "max_areal_mass": ("areal_mass", "max"),
+    "max_stroke": ("stroke", "max"),
+    "max_peak_force": ("peak_force", "max"),
+}
+
+
+@lru_cache(maxsize=1)
+def _units():
+    import pint
+
+    return pint.UnitRegistry()
+
+
+@dataclass(frozen=True)
+class Study:
+    """A parsed study file, every value in SI units.
+
+    ``scenario`` maps impactor/fluid/layer/backing keys to a float or, for the
+    sweepable keys, a tuple of floats; ``box`` maps each design variable to
+    (low, high) (low == high when fixed); ``constraints`` maps constraint names
+    to limits.
+    """
+
+    path: str
+    name: str
+    text: str
+    scenario: dict
+    box: dict
+    search: dict
+    constraints: dict
+    sweep: dict
+    robustness: dict
+    content_hash: str = field(default="")
+
+    def scenario_value(self, key):
+        """The single value of a scenario key; StudyError when it is a list."""
+        value = self.scenario[key]
+        if isinstance(value, tuple):
+            if len(value) == 1:
+                return value[0]
+            raise StudyError(
+                f"{self.path}: {_section_of(key)}.{key}: a list makes a sweep dimension; "
+                f"this command needs a single value"
+            )
+        return value
+
+    def scenario_kwargs(self):
+        """Keyword arguments of evaluate_design that the scenario fixes."""
+        out = {k: self.scenario_value(k) for k in ("mass", "radius", "velocity", "viscosity",
+                                                   "kozeny_k", "alpha_bar")}
+        out["fibre_density"] = self.scenario["fibre_density"]
+        out["liquid_density"] = self.scenario["liquid_density"]
+        return out
+
+    def free_variables(self):
+        return [k for k in DESIGN_VARIABLES if self.box[k][0] < self.box[k][1]]
+
+
+def _section_of(key):
+    for section, keys in _SCHEMA.items():
+        if key in keys and section not in ("design", "sweep", "robustness", "search"):
+            return section
+    return "?"
+
+
+class _Reader:
+    def __init__(self, path):
+        self.path = path
+
+    def fail(self, key, rule):
+        raise StudyError(f"{self.path}: {key}: {rule}")
+
+    def quantity(self, key, value, name):
+        """A number (SI) or a unit string -> float in SI."""
+        dim, unit = _DIMENSIONS[name]
+        if isinstance(value, bool):
+            self.fail(key, f"expected a number or a quantity string in {unit}, got {value!r}")
+        if isinstance(value, (int, float)):
+            x = float(value)
+        elif isinstance(value, str):
+            try:
+                q = _units().Quantity(value)
+            except Exception as exc:  # pint raises several kinds
+                self.fail(key, f"cannot read {value!r} as a quantity ({type(exc).__name__})")
+            if dim is None:
+                if not q.dimensionless:
+                    self.fail(key, f"expected a dimensionless number, got {value!r}")
+                x = float(q.to("dimensionless").magnitude)
+            else:
+                if q.dimensionality != _units().get_dimensionality(dim):
+                    self.fail(key, f"expected a quantity in {unit}, got {value!r} "
+                                   f"({q.dimensionality})")
+                x = float(q.to_base_units().magnitude)
+        else:
+            self.fail(key, f"expected a number or a quantity string in {unit}, "
+                           f"got {type(value).__name__}")
+        if not math.isfinite(x):
+            self.fail(key, f"must be finite, got {value!r}")
+        return x
+
+    def positive(self, key, value, name):
+        x = self.quantity(key, value, name)
+        if x <= 0:
+            self.fail(key, f"must be > 0, got {value!r}")
+        return x
+
+    def in_range(self, key, x, low, high, what):
+        if not (low <= x <= high):
+            self.fail(key, f"{x:g} is outside {what} [{low:g}, {high:g}]")
+        return x
+
+
+def _check_keys(reader, data):
+    for key in data:
+        if key in _TOP_LEVEL:
+            continue
+        if key not in _SCHEMA:
+            reader.fail(key, f"unknown section; expected one of {', '.join(sorted(_SCHEMA))}")
+        if not isinstance(data[key], dict):
+            reader.fail(key, "must be a table ([" + key + "])")
+        for sub in data[key]:
+            if sub not in _SCHEMA[key]:
+                reader.fail(f"{key}.{sub}", "unknown key; expected one of "
+                                            + ", ".join(sorted(_SCHEMA[key])))
+
+
+def _scalar_or_list(reader, section, data, key, reader_fn, required=True, default=None):
+    full = f"{section}.{key}"
+    if key not in data:
+        if required:
+            reader.fail(full, "is required")
+        return default
+    value = data[key]
+    if isinstance(value, list):
+        if key not in SCENARIO_KEYS:
+            reader.fail(full, "must be a single value")
+        if not value:
+            reader.fail(full, "an empty list")
+        values = tuple(reader_fn(f"{full}[{i}]", v, key) for i, v in enumerate(value))
+        if len(set(values)) != len(values):
+            reader.fail(full, "has repeated values")
+        return values
+    return reader_fn(full, value, key)
+
+
+def _parse_scenario(reader, data):
+    imp = data.get("impactor", {})
+    out = {
+        "mass": _scalar_or_list(reader, "impactor", imp, "mass", reader.positive),
+        "radius": _scalar_or_list(reader, "impactor", imp, "radius", reader.positive),
+    }
+    if ("velocity" in imp) == ("drop_height" in imp):
+        reader.fail("impactor.velocity", "give exactly one of velocity or drop_height")
+    if "velocity" in imp:
+        out["velocity"] = _scalar_or_list(reader, "impactor", imp, "velocity", reader.positive)
+    else:
+        height = reader.positive("impactor.drop_height", imp["drop_height"], "drop_height")
+        out["velocity"] = math.sqrt(2.0 * STANDARD_GRAVITY * height)
+    fluid = data.get("fluid", {})
+    out["viscosity"] = _scalar_or_list(reader, "fluid", fluid, "viscosity", reader.positive)
+    out["liquid_density"] = _scalar_or_list(reader, "fluid", fluid, "density", reader.positive,
+                                            required=False, default=1000.0)
+    layer = data.get("layer", {})
+    k = _scalar_or_list(reader, "layer", layer, "kozeny_k", reader.positive, required=False,
+                        default=7.5)
+    out["kozeny_k"] = k
+    out["fibre_density"] = _scalar_or_list(reader, "layer", layer, "fibre_density",
+                                           reader.positive, required=False, default=1380.0)
+    backing = data.get("backing", {})
+    alpha = _scalar_or_list(reader, "backing", backing, "alpha_bar", reader.quantity,
+                            required=False, default=0.0)
+    lo, hi = MODEL_DOMAIN["alpha_bar"]
+    for x in (alpha if isinstance(alpha, tuple) else (alpha,)):
+        reader.in_range("backing.alpha_bar", x, lo, hi, "the model's validated range")
+    out["alpha_bar"] = alpha
+    for section in ("impactor", "fluid", "layer", "backing"):
+        name = data.get(section, {}).get("name")
+        if name is not None and not isinstance(name, str):
+            reader.fail(f"{section}.name", "must be a string")
+        out[f"{section}_name"] = name
+    return out
+
+
+def _parse_box(reader, data):
+    design = data.get("design")
+    if design is None:
+        reader.fail("design", "is required: the search box [low, high] of sigma0, "
+                              "thickness and fibre_diameter")
+    box = {}
+    for key in DESIGN_VARIABLES:
+        full = f"design.{key}"
+        if key not in design:
+            reader.fail(full, "is required ([low, high] or a fixed value)")
+        value = design[key]
+        if isinstance(value, list):
+            if len(value) != 2:
+                reader.fail(full, f"a range is [low, high]; got {len(value)} values")
+            low = reader.quantity(f"{full}[0]", value[0], key)
+            high = reader.quantity(f"{full}[1]", value[1], key)
+            if not low < high:
+                reader.fail(full, f"an empty or inverted range [{low:g}, {high:g}]")
+        else:
+            low = high = reader.quantity(full, value, key)
+        if key == "sigma0":
+            lo, hi = MODEL_DOMAIN["sigma0"]
+            reader.in_range(full, low, lo, hi, "the model's validated range")
+            reader.in_range(full, high, lo, hi, "the model's validated range")
+        elif low <= 0:
+            reader.fail(full, f"must be > 0, got {low:g}")
+        box[key] = (low, high)
+    return box
+
+
+def _parse_search(reader, data):
+    search = data.get("search", {})
+    out = {"trials": 300, "sampler": "tpe", "seed": 0, "batch": 16, "polish": True}
+    for key in ("trials", "seed", "batch"):
+        if key in search:
+            v = search[key]
+            if isinstance(v, bool) or not isinstance(v, int):
+                reader.fail(f"search.{key}", f"must be an integer, got {v!r}")
+            if key != "seed" and v < 1:
+                reader.fail(f"search.{key}", f"must be >= 1, got {v}")
+            out[key] = v
+    if "sampler" in search:
+        v = search["sampler"]
+        if v not in SAMPLERS:
+            reader.fail("search.sampler", f"must be one of {', '.join(SAMPLERS)}, got {v!r}")
+        out["sampler"] = v
+    if "polish" in search:
+        if not isinstance(search["polish"], bool):
+            reader.fail("search.polish", "must be true or false")
+        out["polish"] = search["polish"]
+    return out
+
+
+def _parse_constraints(reader, data):
+    out = {}
+    for key, value in data.get("constraints", {}).items():
+        full = f"constraints.{key}"
+        x = reader.quantity(full, value, key)
+        if key == "min_final_porosity":
+            reader.in_range(full, x, 0.0, 1.0, "the porosity range")
+        elif x <= 0:
+            reader.fail(full, f"must be > 0, got {value!r}")
+        out[key] = x
+    return out
+
+
+def _parse_sweep(reader, data, box):
+    sweep = data.get("sweep", {})
+    out = {"chunk": 262144, "compression": "none"}
+    for key in DESIGN_VARIABLES:
+        full = f"sweep.{key}"
+        low, high = box[key]
+        value = sweep.get(key, 1 if low == high else 21)
+        if isinstance(value, list):
+            if not value:
+                reader.fail(full, "an empty list")
+            pts = sorted(reader.quantity(f"{full}[{i}]", v, key) for i, v in enumerate(value))
+            if len(set(pts)) != len(pts):
+                reader.fail(full, "has repeated values")
+            if key == "sigma0":
+                for p in pts:
+                    reader.in_range(full, p, *MODEL_DOMAIN["sigma0"], "the model's validated range")
+            elif pts[0] <= 0:
+                reader.fail(full, f"values must be > 0, got {pts[0]:g}")
+            out[key] = tuple(pts)
+        elif isinstance(value, int) and not isinstance(value, bool):
+            if value < 1:
+                reader.fail(full, f"a number of points must be >= 1, got {value}")
+            if value > 1 and low == high:
+                reader.fail(full, f"design.{key} is fixed; it cannot be swept over {value} points")
+            out[key] = int(value)
+        else:
+            reader.fail(full, f"a number of points or a list of values, got {value!r}")
+    if "chunk" in sweep:
+        v = sweep["chunk"]
+        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+            reader.fail("sweep.chunk", f"must be an integer >= 1, got {v!r}")
+        out["chunk"] = v
+    if "compression" in sweep:
+        v = sweep["compression"]
+        ok = v in ("none", "lzf") or (isinstance(v, str) and v.startswith("zlib")
+                                     and v[4:] in ("",) + tuple(f"-{i}" for i in range(1, 10)))
+        if not ok:
+            reader.fail("sweep.compression", f"must be none, lzf or zlib[-1..9], got {v!r}")
+        out["compression"] = v
+    return out
+
+
+def _parse_robustness(reader, data, scenario):
+    rob = data.get("robustness", {})
+    out = {}
+    for key, default_fn in (("alpha_bar", lambda x: (0.5 * x, min(10.0, 1.5 * x + 0.5))),
+                            ("kozeny_k", lambda x: (5.0, 10.0))):
+        full = f"robustness.{key}"
+        base = scenario[key]
+        base = base[0] if isinstance(base, tuple) else base
+        if key in rob:
+            value = rob[key]
+            if not (isinstance(value, list) and len(value) == 2):
+                reader.fail(full, "must be a range [low, high]")
+            low = reader.quantity(f"{full}[0]", value[0], key)
+            high = reader.quantity(f"{full}[1]", value[1], key)
+            if not low <= high:
+                reader.fail(full, f"an inverted range [{low:g}, {high:g}]")
+        else:
+            low, high = default_fn(base)
+        if key == "alpha_bar":
+            reader.in_range(full, low, *MODEL_DOMAIN["alpha_bar"], "the model's validated range")
+            reader.in_range(full, high, *MODEL_DOMAIN["alpha_bar"], "the model's validated range")
+        elif low <= 0:
+            reader.fail(full, f"must be > 0, got {low:g}")
+        out[key] = (low, high)
+    points = rob.get("points", 5)
+    if isinstance(points, bool) or not isinstance(points, int) or not 2 <= points <= 50:
+        reader.fail("robustness.points", f"must be an integer in [2, 50], got {points!r}")
+    out["points"] = points
+    return out
+
+
+def _content_hash(scenario, box, constraints):
+    """Hash of what defines the problem (not the search budget, comments or order)."""
+    canon = json.dumps({"scenario": scenario, "box": box, "constraints": constraints},
+                       sort_keys=True, default=list)
+    return hashlib.sha256(canon.encode()).hexdigest()
+
+
+def parse_study(text, path="<study>"):
+    """Parse study-file text; raise StudyError naming ``path``, the key and the rule."""
+    reader = _Reader(path)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise StudyError(f"{path}: not valid TOML ({exc})") from None
+    _check_keys(reader, data)
+    name = data.get("name", Path(path).stem)
+    if not isinstance(name, str) or not name or any(c in name for c in "/\\\0") \
+            or name.startswith("."):
+        reader.fail("name", f"must be a non-empty string usable as a folder name, got {name!r}")
+    scenario = _parse_scenario(reader, data)
+    box = _parse_box(reader, data)
+    search = _parse_search(reader, data)
+    constraints = _parse_constraints(reader, data)
+    sweep = _parse_sweep(reader, data, box)
+    robustness = _parse_robustness(reader, data, scenario)
+    return Study(path=str(path), name=name, text=text, scenario=scenario, box=box,
+                 search=search, constraints=constraints, sweep=sweep, robustness=robustness,
+                 content_hash=_content_hash(scenario, box, constraints))
+
+
+def load_study(path):
+    """Read and parse a study file; StudyError (one line) when it is unusable."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise StudyError(f"{path}: no such study file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise StudyError(f"{path}: cannot read the study file ({exc.__class__.__name__})") from None
+    return parse_study(text, str(path))

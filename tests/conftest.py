@@ -1,0 +1,27 @@
+import os
+import sys
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, os.path.dirname(__file__))
+
+
+def _cases(n, seed):
+    """Points spread over the model's domain: every regime of MODEL.md."""
+    rng = np.random.default_rng(seed)
+    s = np.exp(rng.uniform(np.log(0.005), np.log(0.95), n))
+    a = np.where(rng.random(n) < 0.25, 0.0, rng.uniform(0.0, 10.0, n))
+    m = 10.0 ** rng.uniform(-8, 3, n)
+    corners = [(s_, a_, m_) for s_ in (0.005, 0.95) for a_ in (0.0, 10.0) for m_ in (1e-8, 1e3)]
+    return corners + list(zip(s.tolist(), a.tolist(), m.tolist()))
+
+
+@pytest.fixture(scope="session")
+def reference_cases():
+    return _cases(52, 2026)
+
+
+@pytest.fixture(scope="session")
+def many_reference_cases():
+    return _cases(312, 7)

@@ -1,0 +1,166 @@
+"""solve_impact against MODEL.md's table and a 60-digit mpmath reference."""
+import math
+
+import mpmath as mp
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import xphd
+from mp_reference import reference
+
+FIELDS = ("h_final", "log_gap_final", "h_peak", "force_peak", "log_force_peak")
+
+# MODEL.md, "Reference values (50-digit computation)"
+MODEL_TABLE = [
+    (0.1, 0, 0.001, 0.55829924502108, -0.780232934814958, 0.651332792001457, 0.0024218341824575, -6.02323009925956),
+    (0.1, 0, 0.01, 0.244647245726343, -1.93345728869293, 0.338545121717945, 0.0175327503405368, -4.04368469899912),
+    (0.2, 0, 0.01, 0.501049900810538, -1.2004792445501, 0.594295384003059, 0.02249655860237, -3.79439293247574),
+    (0.05, 0, 0.01, 0.0672199954638806, -4.06168404340415, 0.0918399748638068, 0.0281841041217316, -3.56899714359395),
+    (0.1, 1, 0.01, 0.426031051979508, -1.12076265068068, 0.491335407074829, 0.0267185939859985, -3.62239555198268),
+    (0.1, 10, 0.01, 0.653698438812116, -0.591135074712698, 0.697347054728089, 0.0449879365865985, -3.10136090100394),
+    (0.05, 0, 0.1, 0.0500000000018495, -27.0160841890869, 0.0500000000050276, 30673375.7976217, 17.2389055984266),
+    (0.1, 0.5, 0.1, 0.180345296727422, -2.52142172332925, 0.216451913138095, 0.34784615393566, -1.05599498334844),
+    (0.02, 0, 1.0, 0.02, -1593.06963362627, 0.02, math.inf, 1577.32470701514),
+    (0.25, 2, 1e-05, 0.952615976360102, -0.35294480049618, 0.964213776384045, 0.00021278461623641, -8.45523009523212),
+]
+
+
+def _rel_error(name, got, want):
+    want = float(want) if not mp.isinf(want) and abs(want) < 1.7e308 else math.inf
+    if math.isinf(want):
+        return 0.0 if got == want else math.inf
+    scale = max(1.0, abs(want)) if name.startswith("log") else abs(want)
+    return abs(got - want) / scale
+
+
+@pytest.mark.parametrize("row", MODEL_TABLE, ids=lambda r: f"s{r[0]}-a{r[1]}-m{r[2]}")
+def test_model_table(row):
+    s, a, m, *expected = row
+    sol = xphd.solve_impact(s, a, m)
+    for name, want in zip(FIELDS, expected):
+        # the table has 15 significant digits
+        assert _rel_error(name, float(getattr(sol, name)), want) < 2e-14, name
+
+
+def _worst(cases):
+    s, a, m = (np.array(x) for x in zip(*cases))
+    sol = xphd.solve_impact(s, a, m)
+    worst = {name: (0.0, None) for name in FIELDS}
+    for i, case in enumerate(cases):
+        ref = reference(*case)
+        for name in FIELDS:
+            err = _rel_error(name, float(getattr(sol, name)[i]), ref[name])
+            if err > worst[name][0]:
+                worst[name] = (err, case)
+    return worst
+
+
+def test_against_mpmath(reference_cases):
+    worst = _worst(reference_cases)
+    for name, (err, case) in worst.items():
+        assert err < 1e-12, (name, err, case)
+
+
+@pytest.mark.slow
+def test_against_mpmath_many(many_reference_cases):
+    worst = _worst(many_reference_cases)
+    for name, (err, case) in worst.items():
+        assert err < 1e-12, (name, err, case)
+
+
+def test_scalar_and_array_paths_agree(reference_cases):
+    s, a, m = (np.array(x) for x in zip(*reference_cases[:20]))
+    arr = xphd.solve_impact(s, a, m)
+    for i in range(len(s)):
+        one = xphd.solve_impact(float(s[i]), float(a[i]), float(m[i]))
+        for name in FIELDS:
+            assert getattr(one, name) == getattr(arr, name)[i]
+
+
+def test_broadcasting_shape():
+    sol = xphd.solve_impact(np.array([0.1, 0.2, 0.3]), 0.5, np.array([[0.01], [1.0]]))
+    assert sol.h_final.shape == (2, 3)
+    assert sol.h_final[1, 2] == xphd.solve_impact(0.3, 0.5, 1.0).h_final
+
+
+def test_underflowing_gap():
+    # MODEL.md trap 1: the gap is 1e-692, below double precision
+    sol = xphd.solve_impact(0.02, 0.0, 1.0)
+    assert sol.h_final == 0.02 and math.isinf(sol.force_peak)
+    assert math.isfinite(sol.log_gap_final) and math.isfinite(sol.log_force_peak)
+
+
+@pytest.mark.parametrize(
+    "kwargs, word",
+    [
+        (dict(sigma0=1.2, alpha_bar=0, mass_bar=1), "sigma0"),
+        (dict(sigma0=0.0, alpha_bar=0, mass_bar=1), "sigma0"),
+        (dict(sigma0=0.1, alpha_bar=-1, mass_bar=1), "alpha_bar"),
+        (dict(sigma0=0.1, alpha_bar=0, mass_bar=0), "mass_bar"),
+        (dict(sigma0=float("nan"), alpha_bar=0, mass_bar=1), "sigma0"),
+        (dict(sigma0=[0.1, 0.2], alpha_bar=0, mass_bar=[1, -2]), "mass_bar"),
+    ],
+)
+def test_bad_input(kwargs, word):
+    with pytest.raises(ValueError, match=word):
+        xphd.solve_impact(**kwargs)
+
+
+# --- properties --------------------------------------------------------------
+
+sig = st.floats(0.01, 0.9)
+alp = st.floats(0.0, 10.0)
+mas = st.floats(-6.0, 2.0).map(lambda x: 10.0**x)
+
+
+@settings(max_examples=200, deadline=None)
+@given(sig, alp, mas)
+def test_solution_is_consistent(s, a, m):
+    sol = xphd.solve_impact(s, a, m)
+    assert s <= sol.h_final <= sol.h_peak < 1.0
+    # the ball stops at H_mf: w/w0 vanishes there (to the gap's resolution)
+    if sol.log_gap_final > -8:  # H_m itself resolves the gap to ~1e-12
+        v = xphd.velocity_ratio(sol.h_final, s, a, m)
+        assert abs(v) < 1e-9
+        # and the peak is a maximum of eq. (18)
+        hp = float(sol.h_peak)
+        for h in (hp + 1e-4 * (1 - hp), hp - 1e-4 * (hp - sol.h_final)):
+            assert xphd.impact_force(h, s, a, m) <= sol.force_peak * (1 + 1e-12)
+        assert math.isclose(xphd.impact_force(hp, s, a, m), sol.force_peak, rel_tol=1e-11)
+
+
+@settings(max_examples=100, deadline=None)
+@given(sig, alp, mas)
+def test_heavier_ball_goes_deeper(s, a, m):
+    light, heavy = xphd.solve_impact(s, a, m), xphd.solve_impact(s, a, 2 * m)
+    assert heavy.log_gap_final < light.log_gap_final
+
+
+@settings(max_examples=100, deadline=None)
+@given(sig, alp, mas)
+def test_plastic_backing_stops_higher(s, a, m):
+    # Fig. 9: H_mf rises with alpha_bar
+    lo, hi = xphd.solve_impact(s, a, m), xphd.solve_impact(s, a + 0.5, m)
+    assert hi.log_gap_final > lo.log_gap_final
+
+
+def test_small_mass_limit():
+    # M_bar -> 0: v ~ 1 - c e^3 / (3 (1 - s)), so 1 - H_mf -> (3 (1 - s) / c)^(1/3)
+    s, m = 0.3, 1e-8
+    c = math.pi * s**2 / (2 * m * (1 - s) ** 2)
+    sol = xphd.solve_impact(s, 0.0, m)
+    assert math.isclose(1 - sol.h_final, (3 * (1 - s) / c) ** (1 / 3), rel_tol=1e-2)
+    # and the peak sits at (2/5)^(1/3) of that stroke
+    assert math.isclose((1 - sol.h_peak) / (1 - sol.h_final), 0.4 ** (1 / 3), rel_tol=1e-2)
+
+
+def test_large_mass_limit():
+    # deep regime: ln gap ~ -1/(c (1 - s)^2) and the peak at u = e u_mf (MODEL.md)
+    s, m = 0.05, 100.0
+    c = math.pi * s**2 / (2 * m * (1 - s) ** 2)
+    sol = xphd.solve_impact(s, 0.0, m)
+    assert math.isclose(sol.log_gap_final, -1 / (c * (1 - s) ** 2), rel_tol=1e-3)
+    assert math.isclose(math.log(sol.h_peak - s) if sol.h_peak > s else sol.log_gap_final + 1,
+                        sol.log_gap_final + 1, rel_tol=1e-6)
