@@ -21,23 +21,34 @@ import math
 import numpy as np
 from numba import njit, prange
 
-# 8-point Gauss-Legendre rule on [-1, 1] for the integrand in e, used for
+# Gauss-Legendre rules on [-1, 1] for the integrand in e, used for
 # e <= 0.2 (1 - s): the pole at H = s then lies on a Bernstein ellipse of
-# parameter >= 19.9 and the pole at H = 0 farther still (measured error < 3e-15).
-_GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
-_GL_NODES = 0.5 * (1.0 + _GL_X)
-_GL_WEIGHTS = 0.5 * _GL_W
+# parameter >= 19.9 (8 nodes: error < 3e-15 measured); for e <= 0.04 (1 - s)
+# the parameter is >= 98 and 5 nodes leave < 1e-19.
+_GL8_X, _GL8_W = np.polynomial.legendre.leggauss(8)
+_GL5_X, _GL5_W = np.polynomial.legendre.leggauss(5)
+_GL8_NODES, _GL8_WEIGHTS = 0.5 * (1.0 + _GL8_X), 0.5 * _GL8_W
+_GL5_NODES, _GL5_WEIGHTS = 0.5 * (1.0 + _GL5_X), 0.5 * _GL5_W
 _QUADRATURE_LIMIT = 0.2
-# 10-point rule for the integrand in t, whose only singularity (H = 0) sits at
-# Im t = pi: on panels of length <= 2 the ellipse parameter is >= 6.4, error < 1e-16.
-_TX, _TW = np.polynomial.legendre.leggauss(10)
-_T_NODES = 0.5 * (1.0 + _TX)
-_T_WEIGHTS = 0.5 * _TW
+_SHORT_QUADRATURE_LIMIT = 0.04
+# Gauss-Legendre rules for the integrand in t, whose only singularity (H = 0)
+# sits at Im t = pi: on a panel of length L the ellipse parameter is about
+# 2 pi/L + sqrt(1 + (2 pi/L)^2), so 6 nodes serve L <= 0.5, 8 nodes L <= 1 and
+# 10 nodes L <= 2 (error below 1e-16 each); longer intervals take panels.
+_T6_X, _T6_W = np.polynomial.legendre.leggauss(6)
+_T8_X, _T8_W = np.polynomial.legendre.leggauss(8)
+_T10_X, _T10_W = np.polynomial.legendre.leggauss(10)
+_T6_NODES, _T6_WEIGHTS = 0.5 * (1.0 + _T6_X), 0.5 * _T6_W
+_T8_NODES, _T8_WEIGHTS = 0.5 * (1.0 + _T8_X), 0.5 * _T8_W
+_T10_NODES, _T10_WEIGHTS = 0.5 * (1.0 + _T10_X), 0.5 * _T10_W
 _T_PANEL = 2.0
 # the closed form is used while its terms exceed |f| by at most this factor
 _CANCELLATION_LIMIT = 64.0
 _MAX_ITER = 60
-_STEP_TOL = 1e-13
+# Halley's method converges cubically with a relative constant of order one:
+# after a relative step below 1e-6 the iterate is good to ~1e-17.
+_FAST_TOL = 1e-6
+_EXACT_TOL = 1e-9
 
 
 @njit(cache=True)
@@ -56,65 +67,100 @@ def _dq(h, a):
 def _f_quadrature_e(e, s, a):
     """f = -int_0^e eps^2 (1 + a eps/(1 - eps))^2 / (1 - s - eps) d eps (18a)."""
     one_s = 1.0 - s
+    if e <= _SHORT_QUADRATURE_LIMIT * one_s:
+        nodes, weights = _GL5_NODES, _GL5_WEIGHTS
+    else:
+        nodes, weights = _GL8_NODES, _GL8_WEIGHTS
     total = 0.0
-    for i in range(_GL_NODES.size):
-        eps = e * _GL_NODES[i]
-        q = _q(eps, 1.0 - eps, a)
-        total += _GL_WEIGHTS[i] * q * q / (one_s - eps)
+    for i in range(nodes.size):
+        eps = e * nodes[i]
+        h = 1.0 - eps
+        # q^2/(1 - s - eps) with q = eps (h + a eps)/h: one division
+        qh = eps * (h + a * eps)
+        total += weights[i] * qh * qh / (h * h * (one_s - eps))
     return -e * total
+
+
+@njit(cache=True)
+def _t_panel(start, width, s, a, nodes, weights):
+    one_s = 1.0 - s
+    total = 0.0
+    for i in range(nodes.size):
+        u = math.exp(start + width * nodes[i])
+        e = one_s - u
+        q = _q(e, s + u, a)
+        total += weights[i] * q * q
+    return width * total
 
 
 @njit(cache=True)
 def _f_quadrature_t(t, s, a):
     """f = -int_t^ln(1-s) q(s + exp(tau))^2 d tau (18a in the gap's logarithm)."""
-    one_s = 1.0 - s
-    t_top = math.log(one_s)
-    panels = max(1, int(math.ceil((t_top - t) / _T_PANEL)))
-    width = (t_top - t) / panels
+    length = math.log1p(-s) - t
+    if length <= 0.5:
+        return -_t_panel(t, length, s, a, _T6_NODES, _T6_WEIGHTS)
+    if length <= 1.0:
+        return -_t_panel(t, length, s, a, _T8_NODES, _T8_WEIGHTS)
+    panels = int(math.ceil(length / _T_PANEL))
+    width = length / panels
     total = 0.0
     for k in range(panels):
-        start = t + k * width
-        for i in range(_T_NODES.size):
-            u = math.exp(start + width * _T_NODES[i])
-            e = one_s - u
-            q = _q(e, s + u, a)
-            total += _T_WEIGHTS[i] * q * q
-    return -width * total
+        total += _t_panel(t + k * width, width, s, a, _T10_NODES, _T10_WEIGHTS)
+    return -total
 
 
 @njit(cache=True)
-def _f_closed_terms(t, e, h, s, a):
-    """f = q(s)^2 (t - ln(1 - s)) + R(H), R = int_1^H [q^2 - q(s)^2]/(h - s) dh.
-
-    Returns f and the sum of the magnitudes of its terms (cancellation gauge).
-    """
+def _constants(s, a):
+    """Per-point constants of the closed form: ln(1 - s), q(s)^2, K1, K0, gamma^2/2."""
     beta = 1.0 - 2.0 * a
     gamma = 1.0 - a
     q_s = (1.0 - s) * (a + (1.0 - a) * s) / s
     k1 = a * (a + 2.0 * s * beta) / (s * s)
     k0 = gamma * (2.0 * beta - gamma * s)
-    pole = q_s * q_s * (t - math.log1p(-s))
-    r1 = a * a * e / (s * h)
-    r2 = -k1 * math.log(h)
-    r3 = (k0 - 0.5 * gamma * gamma * (1.0 + h)) * e
+    return math.log1p(-s), q_s * q_s, k1, k0, 0.5 * gamma * gamma, a * a / s
+
+
+@njit(cache=True)
+def _f_closed_terms(t, e, h, k):
+    """f = q(s)^2 (t - ln(1 - s)) + R(H), R = int_1^H [q^2 - q(s)^2]/(h - s) dh.
+
+    ``k`` is :func:`_constants`.  Returns f and the sum of the magnitudes of
+    its terms (the cancellation gauge).
+    """
+    log_one_s, q_s2, k1, k0, g2half, a2_s = k
+    pole = q_s2 * (t - log_one_s)
+    r1 = a2_s * e / h
+    r2 = -k1 * math.log(h) if k1 != 0.0 else 0.0
+    r3 = (k0 - g2half * (1.0 + h)) * e
     size = abs(pole) + abs(r1) + abs(r2) + abs(r3)
     return pole + r1 + r2 + r3, size
 
 
 @njit(cache=True)
-def _f_closed(t, e, h, s, a):
-    return _f_closed_terms(t, e, h, s, a)[0]
+def _f_closed(t, e, h, k):
+    return _f_closed_terms(t, e, h, k)[0]
 
 
 @njit(cache=True)
-def _f(t, e, h, s, a):
+def _f(t, e, h, s, a, k):
     """f (18a) at a state, to about 1e-14 relative wherever it is evaluated."""
     if e <= _QUADRATURE_LIMIT * (1.0 - s):
         return _f_quadrature_e(e, s, a)
-    value, size = _f_closed_terms(t, e, h, s, a)
+    value, size = _f_closed_terms(t, e, h, k)
     if size <= _CANCELLATION_LIMIT * abs(value):
         return value
     return _f_quadrature_t(t, s, a)
+
+
+@njit(cache=True)
+def _f_fast(t, e, h, s, a, k):
+    """(f, exact) for the Newton iterations: the closed form (relative error < 1e-7)
+    where only the quadrature in t would be exact (then exact is False and the
+    final steps use :func:`_f`)."""
+    if e <= _QUADRATURE_LIMIT * (1.0 - s):
+        return _f_quadrature_e(e, s, a), True
+    value, size = _f_closed_terms(t, e, h, k)
+    return value, size <= _CANCELLATION_LIMIT * abs(value)
 
 
 @njit(cache=True)
@@ -141,65 +187,146 @@ def _f_at_h(h, s, a):
     e = 1.0 - h
     if u <= 0.0:
         return -math.inf if u == 0.0 else math.nan
-    return _f(math.log(u), e, h, s, a)
+    return _f(math.log(u), e, h, s, a, _constants(s, a))
 
 
 @njit(cache=True)
-def _final_gap(s, a, c):
+def _state_from_e(e, s):
+    """State for a stroke e, carried by e where e resolves it, else by t."""
+    if _in_e_mode(e, s):
+        return _from_e(e, s)
+    return _from_t(math.log((1.0 - s) - e), s)
+
+
+@njit(cache=True)
+def _halley_step(t, u, e, h, r, r_t, r_tt, s, lo_t, hi_t):
+    """One Halley step on a residual r with t-derivatives r_t, r_tt, in e or t by
+    the state's mode (Newton's step where Halley's denominator degenerates).
+
+    The new point is clamped into [lo_t, hi_t] (t).  Returns the new state, the
+    size of the step before clamping (relative to e in e mode, absolute in t
+    mode; callers scale it) and whether its target fell outside.
+    """
+    if _in_e_mode(e, s):
+        r_e = -r_t / u  # dt/de = -1/u, du/de = -1
+        r_ee = (r_tt - r_t) / (u * u)
+        den = r_e * r_e - 0.5 * r * r_ee
+        delta = -r * r_e / den if den > 0.25 * r_e * r_e else -r / r_e
+        e_hi = (1.0 - s) - math.exp(lo_t)  # lo_t is the deep end: the largest stroke
+        e_lo = (1.0 - s) - math.exp(hi_t)
+        target = e + delta
+        clamped = not (e_lo <= target <= e_hi)
+        step = abs(delta) / e
+        t, u, e, h = _state_from_e(min(max(target, e_lo), e_hi), s)
+    else:
+        den = r_t * r_t - 0.5 * r * r_tt
+        delta = -r * r_t / den if den > 0.25 * r_t * r_t else -r / r_t
+        target = t + delta
+        clamped = not (lo_t <= target <= hi_t)
+        step = abs(delta)
+        t, u, e, h = _from_t(min(max(target, lo_t), hi_t), s)
+    return t, u, e, h, step, clamped
+
+
+@njit(cache=True)
+def _scaled(step, e, s, scale):
+    """A step from _halley_step made relative: e-mode steps already are."""
+    return step if _in_e_mode(e, s) else step / scale
+
+
+@njit(cache=True)
+def _from_tau(tau, s, log_one_s):
+    """State at tau = ln(1 - s) - t = -ln(1 - e/(1 - s)) > 0: u and e both exact."""
+    one_s = 1.0 - s
+    x = math.exp(-tau)
+    u = one_s * x
+    e = one_s * (1.0 - x) if x < 0.5 else -one_s * math.expm1(-tau)
+    return log_one_s - tau, u, e, s + u if u < e else 1.0 - e
+
+
+@njit(cache=True)
+def _final_gap(s, a, c, k):
     """Root of v = 1 + c f = 0 (H_mf).  Returns the state (t, u, e, H).
 
-    v is increasing and concave in t (dv/dt = c q^2, q decreasing in H), so
-    Newton iterates approach the root from the deep side after the first step;
-    t_deep (f with R frozen at R(s) >= R(H)) is a guaranteed lower bound.
+    Solved as L(z) = ln(-f) = ln(1/c) in z = ln(tau), tau = ln(1 - s) - t:
+    L is linear in z with slope 3 near the undeformed layer (f ~ -e^3) and
+    slope 1 deep down (f ~ q(s)^2 (t - ln(1 - s))), smooth in between, so
+    Halley's method converges in a few steps from either asymptote.  Iterates
+    use the fast f; when it differs from the exact f, steps with the exact f
+    (usually one) polish the root.
     """
     one_s = 1.0 - s
-    t_top = math.log(one_s)
-    q_s = one_s * (a + (1.0 - a) * s) / s
-    r_s = _f_closed(t_top, one_s, s, s, a)  # = R(s), since the pole term vanishes
-    t_deep = t_top - (1.0 / c + r_s) / (q_s * q_s)
-    u_deep = math.exp(t_deep)
-    # shallow guess from f ~ -e^3/(3(1-s)) [1 + 3/4 e (2a + 1/(1-s))]
+    log_c = math.log(c)
+    r_s = _f_closed(math.log(one_s), one_s, s, k)  # = R(s): the pole term vanishes
+    # upper bounds on tau: the deep asymptote (R frozen at R(s) >= R(H)) and the
+    # shallow one, f ~ -e^3/(3(1-s)) (1 + 3/4 e (2a + 1/(1-s)) + ...)
+    tau = (1.0 / c + r_s) / k[1]
     e1 = (3.0 * one_s / c) ** (1.0 / 3.0)
     e0 = e1 / (1.0 + 0.75 * e1 * (2.0 * a + 1.0 / one_s)) ** (1.0 / 3.0)
-    if e0 < one_s and one_s - e0 > u_deep:
-        if _in_e_mode(e0, s):
-            t, u, e, h = _from_e(e0, s)
-        else:
-            t, u, e, h = _from_t(math.log(one_s - e0), s)
-    else:
-        t, u, e, h = _from_t(t_deep, s)
-    e_max = one_s - u_deep
+    if e0 < one_s:
+        tau = min(tau, -math.log1p(-e0 / one_s))
+    z = math.log(tau)
+    exact = True
     for _ in range(_MAX_ITER):
-        v = 1.0 + c * _f(t, e, h, s, a)
-        q = _q(e, h, a)
-        slope = c * q * q  # dv/dt
-        if _in_e_mode(e, s):
-            step = v * u / slope  # Newton in e: de = -v / (dv/de), dv/de = -slope/u
-            e_new = min(e + step, e_max)
-            done = abs(e_new - e) <= _STEP_TOL * e
-            if _in_e_mode(e_new, s):
-                t, u, e, h = _from_e(e_new, s)
-            else:
-                t, u, e, h = _from_t(math.log(one_s - e_new), s)
-        else:
-            t_new = min(max(t - v / slope, t_deep), t_top)
-            done = abs(t_new - t) <= _STEP_TOL * max(1.0, abs(t))
-            t, u, e, h = _from_t(t_new, s)
-        if done:
+        t, u, e, h = _from_tau(tau, s, k[0])
+        f, exact = _f_fast(t, e, h, s, a, k)
+        dz = _halley_z(z, tau, f, e, h, u, a, log_c) - z
+        z += dz
+        # tau = exp(z), by its series for the small last steps (any consistent
+        # update keeps the cubic convergence)
+        tau = tau * (1.0 + dz * (1.0 + dz * (0.5 + dz / 6.0))) if abs(dz) < 1e-3 \
+            else math.exp(z)
+        if abs(dz) <= _FAST_TOL:
             break
-    return t, u, e, h
+    if not exact:
+        for _ in range(3):
+            t, u, e, h = _from_tau(tau, s, k[0])
+            z_new = _halley_z(z, tau, _f(t, e, h, s, a, k), e, h, u, a, log_c)
+            step = abs(z_new - z)
+            z = z_new
+            tau = math.exp(z)
+            if step <= _EXACT_TOL:
+                break
+    return _from_tau(tau, s, k[0])
 
 
 @njit(cache=True)
-def _peak_residual(t, u, e, h, s, a, c):
-    """P = v (q - 2u q') - c q^3 and dP/dt; P = 0 <=> d ln F_S / dt = 0 (trap 3)."""
-    v = 1.0 + c * _f(t, e, h, s, a)
+def _halley_z(z, tau, f, e, h, u, a, log_c):
+    """Halley step on L(z) = ln(-f) + ln(c) = 0 (f < 0), z = ln(tau).
+
+    L_z = tau q^2 / (-f) and L_zz = L_z (1 - L_z - 2 tau u q'(H) / q).
+    """
+    if not f < 0.0:  # beyond the top (tau underflow): step down the layer
+        return z + 1.0
+    q = _q(e, h, a)
+    res = math.log(-f) + log_c
+    lz = tau * q * q / (-f)
+    lzz = lz * (1.0 - lz - 2.0 * tau * u * _dq(h, a) / q)
+    den = lz * lz - 0.5 * res * lzz
+    if den > 0.25 * lz * lz:
+        return z - res * lz / den
+    return z - res / lz
+
+
+@njit(cache=True)
+def _peak_residual(t, u, e, h, v, s, a, c):
+    """P = v (q - 2u q') - c q^3 with dP/dt and d2P/dt2 (t = ln u, v = w/w0).
+
+    P = 0 <=> d ln F_S / dt = 0 (trap 3 of MODEL.md, multiplied by v q / ...);
+    primes are d/dH, and d/dt = u d/dH.
+    """
     q = _q(e, h, a)
     dq = _dq(h, a)
     d2q = 2.0 * a / (h * h * h)
+    d3q = -6.0 * a / (h * h * h * h)
+    g1 = q - 5.0 * u * dq
+    g2 = dq + 2.0 * u * d2q
     p = v * (q - 2.0 * u * dq) - c * q * q * q
-    dp = c * q * q * (q - 5.0 * u * dq) - v * u * (dq + 2.0 * u * d2q)
-    return p, dp, v, q
+    dp = c * q * q * g1 - v * u * g2
+    dg1 = -4.0 * u * dq - 5.0 * u * u * d2q
+    dg2 = 3.0 * u * d2q + 2.0 * u * u * d3q
+    d2p = c * (2.0 * q * dq * u * g1 + q * q * dg1) - u * g2 * (c * q * q + v) - v * u * dg2
+    return p, dp, d2p
 
 
 @njit(cache=True)
@@ -208,49 +335,60 @@ def _solve_one(s, a, mass_bar):
     one_s = 1.0 - s
     lift_scale = math.pi * s * s / (2.0 * one_s * one_s)  # C of (14)
     c = lift_scale / mass_bar
-    t_mf, u_mf, e_mf, h_mf = _final_gap(s, a, c)
+    k = _constants(s, a)
+    t_mf, u_mf, e_mf, h_mf = _final_gap(s, a, c, k)
 
-    # bracket [deep end (P < 0), top (P > 0)], kept in both t and e
-    lo_t, lo_e = t_mf, e_mf
-    hi_t, hi_e = math.log(one_s), 0.0
-    # deep guess: t_mf + 1; shallow guess: e_p = (2/5)^(1/3) e_mf
+    # P < 0 on the deep side of the peak, > 0 towards the top: keep a bracket
+    lo_t, hi_t = t_mf, math.log(one_s)
+    # deep guess: t_mf + 1 (u = e u_mf); shallow guess: e_p = (2/5)^(1/3) e_mf
     e_guess = 0.7368062997280773 * e_mf
     t_guess = math.log(one_s - e_guess)
     if t_mf + 1.0 < t_guess:
         t, u, e, h = _from_t(t_mf + 1.0, s)
-    elif _in_e_mode(e_guess, s):
-        t, u, e, h = _from_e(e_guess, s)
     else:
-        t, u, e, h = _from_t(t_guess, s)
+        t, u, e, h = _state_from_e(e_guess, s)
+    # the peak needs t - t_mf resolved, not t: scale steps by that distance
+    # (floored at the resolution of t itself for gaps far below 1e-300)
+    floor = 4.0 * 2.2e-16 * abs(t_mf)
+    exact = True
+    v = 1.0
     for _ in range(_MAX_ITER):
-        p, dp, v, q = _peak_residual(t, u, e, h, s, a, c)
+        f, exact = _f_fast(t, e, h, s, a, k)
+        v = 1.0 + c * f
+        p, dp, d2p = _peak_residual(t, u, e, h, v, s, a, c)
         if p < 0.0:
-            lo_t, lo_e = t, e
+            lo_t = t
         else:
-            hi_t, hi_e = t, e
-        if _in_e_mode(e, s):
-            e_new = e + p * u / dp if dp != 0.0 else -1.0
-            if not (hi_e < e_new < lo_e):
-                e_new = 0.5 * (lo_e + hi_e) if _in_e_mode(lo_e, s) else -1.0
-            if e_new >= 0.0:
-                done = abs(e_new - e) <= _STEP_TOL * e
-                if _in_e_mode(e_new, s):
-                    t, u, e, h = _from_e(e_new, s)
-                else:
-                    t, u, e, h = _from_t(math.log(one_s - e_new), s)
-                if done:
-                    break
-                continue
-            t_new = 0.5 * (lo_t + hi_t)
-        else:
-            t_new = t - p / dp if dp != 0.0 else lo_t
-            if not (lo_t < t_new < hi_t):
-                t_new = 0.5 * (lo_t + hi_t)
-        done = abs(t_new - t) <= _STEP_TOL * max(1.0, abs(t))
-        t, u, e, h = _from_t(t_new, s)
-        if done:
+            hi_t = t
+        t_old, e_old = t, e
+        t, u, e, h, step, clamped = _halley_step(t, u, e, h, p, dp, d2p, s, lo_t, hi_t)
+        converged = _scaled(step, e_old, s, max(1.0, abs(t - t_mf))) <= _FAST_TOL
+        if clamped and converged:  # the target is the current point, up to rounding
+            t, u, e, h = _from_t(t_old, s) if not _in_e_mode(e_old, s) \
+                else _state_from_e(e_old, s)
             break
-    v = 1.0 + c * _f(t, e, h, s, a)
+        if clamped:  # Newton left the bracket: bisect instead
+            if _in_e_mode(e_old, s):
+                e_lo, e_hi = (1.0 - s) - math.exp(hi_t), (1.0 - s) - math.exp(lo_t)
+                t, u, e, h = _state_from_e(0.5 * (e_lo + e_hi), s)
+            else:
+                t, u, e, h = _from_t(0.5 * (lo_t + hi_t), s)
+        elif converged or abs(t - t_old) <= floor:
+            break
+    if not exact:
+        # the bracket came from the fast f: reopen it for the exact one
+        lo_t, hi_t = t_mf, math.log(one_s)
+        for _ in range(3):
+            v = 1.0 + c * _f(t, e, h, s, a, k)
+            p, dp, d2p = _peak_residual(t, u, e, h, v, s, a, c)
+            t_old, e_old, q_old = t, e, _q(e, h, a)
+            t, u, e, h, step, _ = _halley_step(t, u, e, h, p, dp, d2p, s, lo_t, hi_t)
+            v += c * q_old * q_old * (t - t_old)  # v at the new point, dv/dt = c q^2
+            scale = max(1.0, abs(t - t_mf))
+            if _scaled(step, e_old, s, scale) <= _EXACT_TOL or abs(t - t_old) <= floor:
+                break
+    else:
+        v = 1.0 + c * _f_fast(t, e, h, s, a, k)[0]
     q = _q(e, h, a)
     log_force = math.log(lift_scale) + 2.0 * math.log(q) - t + math.log(v)
     if u > 0.0:
@@ -286,7 +424,7 @@ def _f_many(h, s, a, out):
 def _f_at_t(t, s, a):
     """f at t = ln(H - s): the form that stays exact for gaps below 1e-300."""
     t, u, e, h = _from_t(t, s)
-    return _f(t, e, h, s, a)
+    return _f(t, e, h, s, a, _constants(s, a))
 
 
 @njit(cache=True, parallel=True)
