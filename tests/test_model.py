@@ -41,10 +41,10 @@ def test_f_alpha_against_mpmath(s, a):
 
 
 @settings(max_examples=200, deadline=None)
-@given(st.floats(0.005, 0.95), st.floats(0.0, 10.0), st.floats(0.0, 1.0))
+@given(st.floats(0.005, 0.95), st.floats(0.0, 10.0), st.floats(1e-3, 0.999))
 def test_f_alpha_is_the_integral(s, a, frac):
     # MODEL.md: f = int_1^H rho_bar^2 (1 - x)^2 / (x - s) dx
-    h = s + (1 - s) * max(frac, 1e-3)
+    h = s + (1 - s) * frac
 
     def integrand(x):
         rho = 1 + a * (1 - x) / x

@@ -265,47 +265,48 @@ def _final_gap(s, a, c, k):
     e0 = e1 / (1.0 + 0.75 * e1 * (2.0 * a + 1.0 / one_s)) ** (1.0 / 3.0)
     if e0 < one_s:
         tau = min(tau, -math.log1p(-e0 / one_s))
-    z = math.log(tau)
     exact = True
     for _ in range(_MAX_ITER):
         t, u, e, h = _from_tau(tau, s, k[0])
         f, exact = _f_fast(t, e, h, s, a, k)
-        dz = _halley_z(z, tau, f, e, h, u, a, log_c) - z
-        z += dz
-        # tau = exp(z), by its series for the small last steps (any consistent
-        # update keeps the cubic convergence)
-        tau = tau * (1.0 + dz * (1.0 + dz * (0.5 + dz / 6.0))) if abs(dz) < 1e-3 \
-            else math.exp(z)
+        dz = _halley_dz(tau, f, e, h, u, a, log_c)
+        tau = _times_exp(tau, dz)
         if abs(dz) <= _FAST_TOL:
             break
     if not exact:
         for _ in range(3):
             t, u, e, h = _from_tau(tau, s, k[0])
-            z_new = _halley_z(z, tau, _f(t, e, h, s, a, k), e, h, u, a, log_c)
-            step = abs(z_new - z)
-            z = z_new
-            tau = math.exp(z)
-            if step <= _EXACT_TOL:
+            dz = _halley_dz(tau, _f(t, e, h, s, a, k), e, h, u, a, log_c)
+            tau = _times_exp(tau, dz)
+            if abs(dz) <= _EXACT_TOL:
                 break
     return _from_tau(tau, s, k[0])
 
 
 @njit(cache=True)
-def _halley_z(z, tau, f, e, h, u, a, log_c):
-    """Halley step on L(z) = ln(-f) + ln(c) = 0 (f < 0), z = ln(tau).
+def _times_exp(x, dz):
+    """x exp(dz), by the series for the small last steps of an iteration."""
+    if abs(dz) < 1e-4:  # series error < dz^4/24 < 5e-18
+        return x * (1.0 + dz * (1.0 + dz * (0.5 + dz / 6.0)))
+    return x * math.exp(dz)
+
+
+@njit(cache=True)
+def _halley_dz(tau, f, e, h, u, a, log_c):
+    """Halley step in z = ln(tau) on L(z) = ln(-f) + ln(c) = 0 (f < 0).
 
     L_z = tau q^2 / (-f) and L_zz = L_z (1 - L_z - 2 tau u q'(H) / q).
     """
-    if not f < 0.0:  # beyond the top (tau underflow): step down the layer
-        return z + 1.0
+    if not f < 0.0:  # at the top (tau underflowed): step down the layer
+        return 1.0
     q = _q(e, h, a)
     res = math.log(-f) + log_c
     lz = tau * q * q / (-f)
     lzz = lz * (1.0 - lz - 2.0 * tau * u * _dq(h, a) / q)
     den = lz * lz - 0.5 * res * lzz
     if den > 0.25 * lz * lz:
-        return z - res * lz / den
-    return z - res / lz
+        return -res * lz / den
+    return -res / lz
 
 
 @njit(cache=True)
