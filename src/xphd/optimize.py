@@ -31,7 +31,10 @@ from .study import CONSTRAINTS, DESIGN_VARIABLES, StudyError
 __all__ = ["run_study", "open_optuna_study", "best_design", "objective", "violations",
            "polish", "StudyMismatch", "DESIGN_UNITS_OUT"]
 
-STALE_SECONDS = 120.0  # a RUNNING trial older than this was left by a dead worker
+# A RUNNING trial older than this was left by a dead worker: our trials take
+# microseconds.  (Used for shared storages; a local run locks its folder and
+# fails every leftover RUNNING trial at once.)
+STALE_SECONDS = 30.0
 DESIGN_UNITS_OUT = {"sigma0": "1", "thickness": "m", "fibre_diameter": "m"}
 _SOURCE = "source"
 
@@ -107,16 +110,43 @@ def storage_for(out_dir, url=None):
 
     The journal is append-only with a file lock: a kill mid-write loses at most
     the record being written, never a finished trial, and several local
-    processes can share it.
+    processes can share it.  Database URLs get optuna's heartbeat, so that a
+    dead worker's RUNNING trial is failed and retried by the others.
     """
     if url:
         if url.startswith(("sqlite", "postgresql", "mysql")):
-            return optuna.storages.RDBStorage(url, heartbeat_interval=10, grace_period=30)
+            retry = optuna.storages.RetryFailedTrialCallback(max_retry=3)
+            return optuna.storages.RDBStorage(url, heartbeat_interval=5, grace_period=20,
+                                              failed_trial_callback=retry)
         return url
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     backend = optuna.storages.journal.JournalFileBackend(str(out_dir / "optuna.journal"))
     return optuna.storages.journal.JournalStorage(backend)
+
+
+class FolderLock:
+    """An exclusive lock on an output folder for the length of a run (fcntl)."""
+
+    def __init__(self, out_dir):
+        self.path = Path(out_dir) / ".xphd.lock"
+        self.handle = None
+
+    def __enter__(self):
+        import fcntl
+
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.handle = open(self.path, "w")
+        try:
+            fcntl.flock(self.handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            self.handle.close()
+            raise StudyError(f"{self.path.parent}: another xphd process is using this folder; "
+                             "use --jobs N for parallel work, or another --out") from None
+        return self
+
+    def __exit__(self, *exc):
+        self.handle.close()
 
 
 def optuna_study_name(study):
@@ -156,15 +186,21 @@ def _counted(trial):
             and trial.state in (TrialState.COMPLETE, TrialState.RUNNING))
 
 
-def _fail_stale(opt):
-    """Fail RUNNING trials left by a dead worker (our trials take microseconds)."""
+def fail_stale(opt, older_than=STALE_SECONDS):
+    """Fail RUNNING trials older than ``older_than`` seconds (left by dead workers).
+
+    Storages with a heartbeat use optuna's own check (which also retries them).
+    """
+    storage = opt._storage
+    if isinstance(storage, optuna.storages.RDBStorage) and storage.is_heartbeat_enabled():
+        optuna.storages.fail_stale_trials(opt)
     now = _dt.datetime.now()
     for trial in opt.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
         started = trial.datetime_start
-        if started is not None and (now - started).total_seconds() > STALE_SECONDS:
+        if started is None or (now - started).total_seconds() >= older_than:
             try:
-                opt._storage.set_trial_user_attr(trial._trial_id, "stale", True)
-                opt._storage.set_trial_state_values(trial._trial_id, TrialState.FAIL)
+                storage.set_trial_user_attr(trial._trial_id, "stale", True)
+                storage.set_trial_state_values(trial._trial_id, TrialState.FAIL)
             except Exception:  # another worker got there first
                 pass
 
@@ -182,7 +218,9 @@ def _search_loop(study, opt, target, batch, on_progress=None):
     by the storage in order); a surplus trial is told FAIL as over budget.
     """
     dists = distributions(study)
-    _fail_stale(opt)
+    heartbeat = isinstance(opt._storage, optuna.storages.RDBStorage) and \
+        opt._storage.is_heartbeat_enabled()
+    fail_stale(opt)
     while True:
         trials = opt.get_trials(deepcopy=False)
         remaining = target - sum(1 for t in trials if _counted(t))
@@ -192,6 +230,8 @@ def _search_loop(study, opt, target, batch, on_progress=None):
         try:
             for _ in range(min(batch, remaining)):
                 trial = opt.ask(dists)
+                if heartbeat:
+                    opt._storage.record_heartbeat(trial._trial_id)
                 trial.set_user_attr(_SOURCE, "search")
                 asked.append(trial)
             snapshot = sorted(t.number for t in opt.get_trials(deepcopy=False) if _counted(t))
@@ -384,6 +424,11 @@ def run_study(study, *, out_dir, trials=None, storage_url=None, jobs=1, new=Fals
     target = int(trials if trials is not None else study.search["trials"])
     batch = study.search["batch"]
     out_dir = Path(out_dir)
+    with FolderLock(out_dir):
+        return _run_locked(study, out_dir, target, batch, storage_url, jobs, new, progress)
+
+
+def _run_locked(study, out_dir, target, batch, storage_url, jobs, new, progress):
     storage = storage_for(out_dir, storage_url)
     opt = open_optuna_study(study, storage, new=new)
     bar = None
@@ -400,10 +445,13 @@ def run_study(study, *, out_dir, trials=None, storage_url=None, jobs=1, new=Fals
 
     started = time.perf_counter()
     try:
+        # a local run owns its folder: any RUNNING trial there was left by a kill
+        fail_stale(opt, older_than=0.0 if storage_url is None else STALE_SECONDS)
         if jobs > 1:
             _run_parallel(study, storage_url, out_dir, target, batch, jobs, new, show)
-        else:
-            _search_loop(study, opt, target, batch, on_progress=show)
+            if storage_url is None:  # a worker that died left RUNNING trials: redo them
+                fail_stale(opt, older_than=0.0)
+        _search_loop(study, opt, target, batch, on_progress=show)
     finally:
         if bar is not None:
             show()

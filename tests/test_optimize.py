@@ -1,0 +1,190 @@
+"""Optimisation studies: the run, its storage, resume and the optimum's quality."""
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import optuna
+import pytest
+from optuna.trial import TrialState
+from scipy.optimize import minimize
+
+import xphd.optimize as opt_mod
+from xphd.cli import main
+from xphd.optimize import objective, open_optuna_study, run_study, storage_for
+from xphd.study import DESIGN_VARIABLES, StudyError, load_study, parse_study
+
+ROOT = Path(__file__).resolve().parent.parent
+STUDIES = sorted((ROOT / "studies").glob("*.toml"))
+DROP = ROOT / "studies" / "drop-test.toml"
+
+
+def trials_of(study, out):
+    opt = open_optuna_study(study, storage_for(out))
+    return opt.get_trials(deepcopy=False)
+
+
+def search_complete(trials):
+    return [t for t in trials if t.state == TrialState.COMPLETE
+            and t.user_attrs.get("source") == "search"]
+
+
+def test_run_writes_best_json(tmp_path):
+    study = load_study(DROP)
+    record = run_study(study, out_dir=tmp_path, trials=40, progress=False)
+    data = json.loads((tmp_path / "best.json").read_text())
+    assert data["content_hash"] == study.content_hash and data["xphd_version"]
+    assert data["search_trials"] == 40 and data["feasible"]
+    assert data["outputs"]["peak_force"]["unit"] == "N"
+    assert data["design"]["thickness"]["unit"] == "m"
+    assert data == json.loads(json.dumps(record, default=str))
+
+
+def test_rerun_continues_the_same_study(tmp_path):
+    study = load_study(DROP)
+    run_study(study, out_dir=tmp_path, trials=32, progress=False)
+    run_study(study, out_dir=tmp_path, trials=64, progress=False)
+    trials = trials_of(study, tmp_path)
+    assert len(search_complete(trials)) == 64
+    assert len(optuna.study.get_all_study_names(storage_for(tmp_path))) == 1
+    # nothing to do when the study already holds the budget
+    record = run_study(study, out_dir=tmp_path, trials=64, progress=False)
+    assert record["search_trials"] == 64
+
+
+def test_same_seed_same_result(tmp_path):
+    study = load_study(DROP)
+    a = run_study(study, out_dir=tmp_path / "a", trials=48, progress=False)
+    b = run_study(study, out_dir=tmp_path / "b", trials=48, progress=False)
+    assert a["outputs"]["peak_force"] == b["outputs"]["peak_force"]
+    assert a["design"] == b["design"]
+
+
+def test_ctrl_c_keeps_finished_trials_and_resumes(tmp_path, monkeypatch):
+    study = load_study(DROP)
+    calls = {"n": 0}
+    real = opt_mod.objective
+
+    def flaky(st, params):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise KeyboardInterrupt
+        return real(st, params)
+
+    monkeypatch.setattr(opt_mod, "objective", flaky)
+    with pytest.raises(KeyboardInterrupt):
+        run_study(study, out_dir=tmp_path, trials=100, progress=False)
+    trials = trials_of(study, tmp_path)
+    assert not [t for t in trials if t.state == TrialState.RUNNING]
+    assert len(search_complete(trials)) == 2 * study.search["batch"]
+    monkeypatch.setattr(opt_mod, "objective", real)
+    run_study(study, out_dir=tmp_path, trials=100, progress=False)
+    assert len(search_complete(trials_of(study, tmp_path))) == 100
+
+
+def test_kill_mid_run_then_resume(tmp_path):
+    study = load_study(DROP)
+    journal = tmp_path / "optuna.journal"
+    proc = subprocess.Popen([sys.executable, "-m", "xphd.cli", "run", str(DROP), "--out",
+                             str(tmp_path), "--trials", "5000", "--quiet"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 60
+    while time.time() < deadline and (not journal.exists() or journal.stat().st_size < 200_000):
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    done = len(search_complete(trials_of(study, tmp_path)))
+    assert 0 < done < 5000
+    # the rerun fails the killed run's RUNNING trials and fills up the budget
+    run_study(study, out_dir=tmp_path, trials=done + 40, progress=False)
+    trials = trials_of(study, tmp_path)
+    assert not [t for t in trials if t.state == TrialState.RUNNING]
+    assert len(search_complete(trials)) == done + 40
+
+
+def test_changed_study_is_refused_unless_new(tmp_path, capsys):
+    text = DROP.read_text()
+    path = tmp_path / "drop-test.toml"
+    path.write_text(text)
+    out = tmp_path / "out"
+    assert main(["run", str(path), "--out", str(out), "--trials", "16", "--quiet"]) == 0
+    path.write_text(text.replace('mass = "264 g"', 'mass = "300 g"'))
+    capsys.readouterr()
+    assert main(["run", str(path), "--out", str(out), "--trials", "16", "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "different content" in err[0] and "--new" in err[0]
+    before = (out / "best.json").read_text()
+    assert json.loads(before)["scenario"]["mass"] == pytest.approx(0.264)
+    assert main(["run", str(path), "--out", str(out), "--trials", "16", "--quiet", "--new"]) == 0
+    assert json.loads((out / "best.json").read_text())["scenario"]["mass"] == pytest.approx(0.3)
+    assert len(optuna.study.get_all_study_names(storage_for(out))) == 2  # the old one is kept
+
+
+def test_jobs_share_one_budget(tmp_path):
+    study = load_study(DROP)
+    run_study(study, out_dir=tmp_path, trials=120, jobs=2, progress=False)
+    trials = trials_of(study, tmp_path)
+    done = search_complete(trials)
+    assert len(done) == 120
+    assert len({t.number for t in done}) == 120
+    assert not [t for t in trials if t.state == TrialState.RUNNING]
+
+
+# --- the optimum ---------------------------------------------------------------------
+
+def true_optimum(study):
+    """Dense sweep of the box, then Nelder-Mead (penalised, in the unit box) from the best."""
+    n = 61
+    axes = {}
+    for key in DESIGN_VARIABLES:
+        lo, hi = study.box[key]
+        axes[key] = (np.geomspace(lo, hi, n) if key == "fibre_diameter" else
+                     np.linspace(lo, hi, n)) if lo < hi else np.array([lo])
+    grid = np.meshgrid(*(axes[k] for k in DESIGN_VARIABLES), indexing="ij")
+    params = {k: g.ravel() for k, g in zip(DESIGN_VARIABLES, grid)}
+    value, cons, _ = objective(study, params)
+    value = np.where(np.all(cons <= 0, axis=0), value, np.inf)
+    free = study.free_variables()
+
+    def to_params(z):
+        out = {}
+        for key, zi in zip(free, np.clip(z, 0, 1)):
+            lo, hi = study.box[key]
+            out[key] = np.float64(math.exp(math.log(lo) + zi * math.log(hi / lo))
+                                  if key == "fibre_diameter" else lo + zi * (hi - lo))
+        return out
+
+    def penalised(z):
+        v, c, _ = objective(study, to_params(z))
+        return float(v) + 1e8 * float(np.sum(np.maximum(c, 0) ** 2)) \
+            + 1e3 * float(np.sum((z - np.clip(z, 0, 1)) ** 2))
+
+    best = math.inf
+    for i in np.argsort(value)[:3]:
+        z0 = []
+        for key in free:
+            lo, hi = study.box[key]
+            x = params[key][i]
+            z0.append(math.log(x / lo) / math.log(hi / lo) if key == "fibre_diameter"
+                      else (x - lo) / (hi - lo))
+        res = minimize(penalised, np.array(z0), method="Nelder-Mead",
+                       options={"xatol": 1e-10, "fatol": 1e-13, "maxiter": 4000})
+        v, c, _ = objective(study, to_params(res.x))
+        if np.all(c <= 1e-7):  # the penalty leaves ~1e-8 of violation
+            best = min(best, float(v))
+    return math.exp(best)
+
+
+@pytest.mark.parametrize("path", STUDIES, ids=lambda p: p.stem)
+def test_run_finds_the_true_optimum(path, tmp_path):
+    study = load_study(path)
+    record = run_study(study, out_dir=tmp_path, progress=False)
+    found = record["outputs"]["peak_force"]["value"]
+    truth = true_optimum(study)
+    assert abs(found / truth - 1) <= 1e-4, (found, truth)
+    assert record["feasible"]
