@@ -6,46 +6,34 @@ searched by optuna, swept into labelled xarray datasets.  SI units throughout.
 """
 from importlib.metadata import PackageNotFoundError, version
 
-from .design import (
-    BOTTOM_OUT_POROSITY,
-    DesignResult,
-    ImpactHistory,
-    evaluate_design,
-    impact_history,
-    mass_bar,
-    permeability_d,
-)
-from .impact import MODEL_DOMAIN, ImpactSolution, solve_impact
-from .model import (
-    equivalent_radius,
-    f_alpha,
-    impact_force,
-    lift_force,
-    pressure,
-    velocity_ratio,
-)
-
 try:
     __version__ = version("xphd")
 except PackageNotFoundError:  # running from a source tree without installing
     __version__ = "0.0.0+unknown"
 
-__all__ = [
-    "__version__",
-    "equivalent_radius",
-    "pressure",
-    "lift_force",
-    "f_alpha",
-    "velocity_ratio",
-    "impact_force",
-    "solve_impact",
-    "ImpactSolution",
-    "MODEL_DOMAIN",
-    "evaluate_design",
-    "impact_history",
-    "DesignResult",
-    "ImpactHistory",
-    "mass_bar",
-    "permeability_d",
-    "BOTTOM_OUT_POROSITY",
-]
+# Public names, imported on first use (PEP 562) so that the command line starts
+# fast: the Numba kernels and scipy load only when a computation needs them.
+_LAZY = {
+    "equivalent_radius": "model", "pressure": "model", "lift_force": "model",
+    "f_alpha": "model", "velocity_ratio": "model", "impact_force": "model",
+    "solve_impact": "impact", "ImpactSolution": "impact", "MODEL_DOMAIN": "impact",
+    "evaluate_design": "design", "impact_history": "design", "DesignResult": "design",
+    "ImpactHistory": "design", "mass_bar": "design", "permeability_d": "design",
+    "BOTTOM_OUT_POROSITY": "design", "open_sweep": "sweep",
+}
+
+__all__ = ["__version__", *_LAZY]
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        import importlib
+
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'xphd' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(__all__)

@@ -3,6 +3,14 @@ import math
 
 import numpy as np
 
+#: Ranges over which the solver is tested against a 60-digit reference
+#: (the solver accepts any sigma0 in (0, 1), alpha_bar >= 0, mass_bar > 0).
+MODEL_DOMAIN = {
+    "sigma0": (0.005, 0.95),
+    "alpha_bar": (0.0, 10.0),
+    "mass_bar": (1e-8, 1e3),
+}
+
 
 def _message(name, value, low, high, low_open, high_open, unit):
     left = "(" if low_open else "["

@@ -95,6 +95,68 @@ def _add_run(sub):
     p.set_defaults(func=cmd_run)
 
 
+def cmd_sweep(args):
+    from .study import load_study
+    from .sweep import run_sweep
+
+    study = load_study(args.study)
+    out = Path(args.out) if args.out else Path("results") / study.name / "sweep.h5"
+    info = run_sweep(study, out, progress=not args.quiet)
+    shape = " x ".join(f"{n} {d}" for d, n in info["shape"].items())
+    print(f"sweep {study.name}: {info['points']:,} points ({shape}) in {info['seconds']:.2f} s "
+          f"({info['points'] / info['seconds']:,.0f} points/s), "
+          f"{info['bytes'] / 1e6:.1f} MB{' (resumed)' if info['resumed'] else ''}")
+    print(f"wrote {out}")
+    return EXIT_OK
+
+
+def _add_sweep(sub):
+    p = sub.add_parser("sweep", help="evaluate the study's full grid into an HDF5 dataset",
+                       description="Evaluate every design of the study's [sweep] grid (and "
+                                   "every scenario list) into a labelled netCDF4/HDF5 file, "
+                                   "block by block; an interrupted sweep resumes.")
+    p.add_argument("study", help="study file (TOML)")
+    p.add_argument("--out", help="output file (default results/<name>/sweep.h5)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_sweep)
+
+
+def cmd_query(args):
+    from .query import QueryError, format_rows, info, open_for_query, query
+
+    try:
+        ds = open_for_query(args.file)
+        with ds:
+            if args.info:
+                print(info(ds, args.file))
+                return EXIT_OK
+            rows, units, total = query(ds, sel=args.sel, where=args.where, sort=args.sort,
+                                       descending=args.desc, limit=args.limit)
+    except QueryError as exc:
+        raise CommandError(str(exc)) from None
+    print(format_rows(rows, units, args.format))
+    if args.format == "table":
+        print(f"({len(rows)} of {total:,} matching rows)", file=sys.stderr)
+    return EXIT_OK
+
+
+def _add_query(sub):
+    p = sub.add_parser("query", help="select, filter and sort a stored sweep",
+                       description="Print rows of a sweep file: every coordinate and variable, "
+                                   "units in the header. Values may carry units.")
+    p.add_argument("file", help="sweep file (HDF5) written by xphd sweep")
+    p.add_argument("--sel", action="append", default=[], metavar="DIM=VALUE",
+                   help='nearest label on a dimension, e.g. --sel thickness="3 mm"')
+    p.add_argument("--where", action="append", default=[], metavar="EXPR",
+                   help='filter, e.g. --where "peak_force < 2 kN" --where "bottomed_out == 0"')
+    p.add_argument("--sort", metavar="VAR", help="sort by a variable or coordinate")
+    p.add_argument("--desc", action="store_true", help="sort descending")
+    p.add_argument("--limit", type=int, default=20, help="rows to print (default 20)")
+    p.add_argument("--format", choices=("table", "csv", "json"), default="table")
+    p.add_argument("--info", action="store_true", help="summarise the file instead")
+    p.set_defaults(func=cmd_query)
+
+
 def build_parser():
     parser = argparse.ArgumentParser(
         prog="xphd",
@@ -107,7 +169,7 @@ def build_parser():
     return parser
 
 
-_SUBCOMMANDS = [_add_run]
+_SUBCOMMANDS = [_add_run, _add_sweep, _add_query]
 
 
 def main(argv=None):

@@ -4,17 +4,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _kernels
-from ._validate import check_range, check_scalar
+from ._validate import MODEL_DOMAIN, check_range, check_scalar
 
 __all__ = ["ImpactSolution", "solve_impact", "MODEL_DOMAIN"]
-
-#: Ranges over which the solver is tested against a 60-digit reference
-#: (the solver accepts any sigma0 in (0, 1), alpha_bar >= 0, mass_bar > 0).
-MODEL_DOMAIN = {
-    "sigma0": (0.005, 0.95),
-    "alpha_bar": (0.0, 10.0),
-    "mass_bar": (1e-8, 1e3),
-}
 
 
 @dataclass(frozen=True)
