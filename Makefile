@@ -25,9 +25,11 @@ test-all: $(STAMP)
 
 demo: $(STAMP)
 	$(BIN)/xphd run $(STUDY)
+	$(BIN)/xphd recommend $(STUDY)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_solve_impact.py
+	$(BIN)/python benchmarks/bench_sweep.py
 
 clean:
 	rm -rf $(VENV) build src/*.egg-info

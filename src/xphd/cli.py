@@ -1,6 +1,7 @@
 """The ``xphd`` command line.  ``main(argv)`` returns an exit code (0 ok, 2 bad input,
 130 interrupted); each subcommand is one small function."""
 import argparse
+import math
 import sys
 from pathlib import Path
 
@@ -15,20 +16,21 @@ class CommandError(Exception):
 
 
 def _fmt(value, unit, digits=4):
+    """A value in SI ``unit`` as text with a readable prefix: 2.000 kN, 863.0 us."""
     if isinstance(value, str):
         return value
     if isinstance(value, bool):
         return "yes" if value else "no"
-    scales = {"m": [(1e-3, "mm"), (1e-6, "um")], "N": [(1e3, "kN"), (1.0, "N")],
-              "Pa": [(1e6, "MPa"), (1e3, "kPa")], "m^2": [(1e-12, "um^2")],
-              "s": [(1e-3, "ms"), (1e-6, "us")]}
-    for scale, name in scales.get(unit, []):
-        if abs(value) >= scale * 0.999 or (unit == "m^2"):
-            return f"{value / scale:.{digits}g} {name}"
-    if unit in scales and scales[unit]:
-        scale, name = scales[unit][-1]
-        return f"{value / scale:.{digits}g} {name}"
-    return f"{value:.{digits}g}" + ("" if unit in ("1", "") else f" {unit}")
+    scales = {"m": [(1.0, "m"), (1e-3, "mm"), (1e-6, "um")],
+              "N": [(1e6, "MN"), (1e3, "kN"), (1.0, "N")],
+              "Pa": [(1e6, "MPa"), (1e3, "kPa"), (1.0, "Pa")],
+              "s": [(1.0, "s"), (1e-3, "ms"), (1e-6, "us")]}
+    if unit not in scales or not value or not math.isfinite(value):
+        return f"{value:#.{digits}g}" + ("" if unit in ("1", "") else f" {unit}")
+    for scale, name in scales[unit]:
+        if abs(value) >= scale * 0.9995:
+            break
+    return f"{value / scale:#.{digits}g} {name}"
 
 
 def print_table(rows, file=None):
@@ -157,6 +159,62 @@ def _add_query(sub):
     p.set_defaults(func=cmd_query)
 
 
+def cmd_recommend(args):
+    from .recommend import recommend
+    from .study import load_study
+
+    study = load_study(args.study)
+    out = Path(args.out) if args.out else Path("results") / study.name
+    rec = recommend(study, out, progress=not args.quiet)
+    d, o = rec["design"], rec["outputs"]
+    print(f"recommendation for {study.name}: sigma0 {d['sigma0']['value']:.4f} (porosity "
+          f"{d['porosity']['value']:.1%}), thickness {_fmt(d['thickness']['value'], 'm')}, "
+          f"fibre diameter {_fmt(d['fibre_diameter']['value'], 'm')}")
+    print(f"  peak force {_fmt(o['peak_force']['value'], 'N')} "
+          f"(worst case over alpha_bar and k: "
+          f"{_fmt(rec['robustness']['worst_peak_force']['value'], 'N')}), final porosity "
+          f"{o['final_porosity']['value']:.1%}, pulse "
+          f"{_fmt(rec['history']['pulse_duration']['value'], 's')}")
+    rb = rec["robustness"]["robust_design"]
+    if rb:
+        print(f"  robust (min-max) design: sigma0 {rb['design']['sigma0']:.4f}, thickness "
+              f"{_fmt(rb['design']['thickness'], 'm')}, fibre diameter "
+              f"{_fmt(rb['design']['fibre_diameter'], 'm')}: worst case "
+              f"{_fmt(rb['worst_peak_force'], 'N')}")
+    for w in rec["warnings"]:
+        print(f"  warning: {w}")
+    print(f"wrote {out / 'recommendation.md'}, {out / 'recommendation.json'} and "
+          f"{len(rec['figures'])} figures")
+    return EXIT_OK
+
+
+def _add_recommend(sub):
+    p = sub.add_parser("recommend", help="turn a study into a design recommendation",
+                       description="Reuse (or run) the study's optimisation and write "
+                                   "recommendation.md/.json with figures: the layer, what it "
+                                   "achieves, robustness over alpha_bar and k, active limits.")
+    p.add_argument("study", help="study file (TOML)")
+    p.add_argument("--out", help="output folder (default results/<name>/)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_recommend)
+
+
+def cmd_figures(args):
+    from .plots import paper_figures
+
+    out = Path(args.out) if args.out else Path("results") / "figures"
+    names = paper_figures(out)
+    print(f"wrote {len(names)} figures to {out}: {', '.join(names)}")
+    return EXIT_OK
+
+
+def _add_figures(sub):
+    p = sub.add_parser("figures", help="reproduce the paper's Figs. 5-9 as PNG",
+                       description="Plot the paper's Figs. 5 to 9 from the model functions.")
+    p.add_argument("--out", help="output folder (default results/figures/)")
+    p.set_defaults(func=cmd_figures)
+
+
 def build_parser():
     parser = argparse.ArgumentParser(
         prog="xphd",
@@ -169,7 +227,7 @@ def build_parser():
     return parser
 
 
-_SUBCOMMANDS = [_add_run, _add_sweep, _add_query]
+_SUBCOMMANDS = [_add_run, _add_sweep, _add_query, _add_recommend, _add_figures]
 
 
 def main(argv=None):

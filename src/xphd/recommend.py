@@ -1,0 +1,380 @@
+"""Design recommendations: the optimum, what it achieves, how robust it is, figures.
+
+Reuses the study's stored optimisation (running it when there is none) and
+writes recommendation.md, recommendation.json and PNG figures.
+"""
+import datetime as _dt
+import math
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import minimize
+
+from . import __version__
+from ._validate import MODEL_DOMAIN
+from .design import BOTTOM_OUT_POROSITY, evaluate_design, impact_history
+from .optimize import (DESIGN_UNITS_OUT, objective, polish, run_study, violations,
+                       write_json_atomic)
+from .study import DESIGN_VARIABLES, Study
+
+__all__ = ["recommend", "robust_design", "tradeoff", "relaxation_gains"]
+
+#: M_bar of the paper's figures (1e-3, 0.1) up to MODEL.md's realistic drop tests (30).
+PUBLISHED_MASS_BAR = (1e-3, 30.0)
+LOW_POROSITY = 0.05
+
+
+def _with(study, **changes):
+    """A copy of a study with some scenario/box/constraint fields replaced."""
+    fields = {f: getattr(study, f) for f in Study.__dataclass_fields__}
+    for key, value in changes.items():
+        fields[key] = value
+    return Study(**fields)
+
+
+def _grid(study, n):
+    axes = []
+    for key in DESIGN_VARIABLES:
+        lo, hi = study.box[key]
+        if lo == hi:
+            axes.append(np.array([lo]))
+        elif key == "fibre_diameter":
+            axes.append(np.geomspace(lo, hi, n))
+        else:
+            axes.append(np.linspace(lo, hi, n))
+    mesh = np.meshgrid(*axes, indexing="ij")
+    return {k: m.ravel() for k, m in zip(DESIGN_VARIABLES, mesh)}
+
+
+def optimum(study, n=41):
+    """(params, ln force) of the box's optimum: a dense grid, then SLSQP polish."""
+    params = _grid(study, n)
+    value, cons, _ = objective(study, params)
+    value = np.where(np.all(cons <= 0, axis=0), value, np.inf)
+    if not np.isfinite(value).any():
+        return None
+    order = np.argsort(value)[:3]
+    starts = [{k: float(params[k][i]) for k in DESIGN_VARIABLES} for i in order]
+    found = polish(study, starts[0], extra_starts=starts[1:])
+    if found is None:
+        return starts[0], float(value[order[0]])
+    full = {k: found[0].get(k, study.box[k][0]) for k in DESIGN_VARIABLES}
+    return full, found[1]
+
+
+def tradeoff(study, thicknesses):
+    """Best peak force [N] at each layer thickness (sigma0, fibre diameter optimised)."""
+    out = []
+    for h in thicknesses:
+        box = dict(study.box)
+        box["thickness"] = (float(h), float(h))
+        best = optimum(_with(study, box=box), n=31)
+        out.append((float(h), math.exp(best[1]) if best else math.nan,
+                    best[0] if best else None))
+    return out
+
+
+def _scenario_grid(study):
+    rob = study.robustness
+    n = rob["points"]
+    alphas = np.linspace(*rob["alpha_bar"], n) if rob["alpha_bar"][0] < rob["alpha_bar"][1] \
+        else np.array([rob["alpha_bar"][0]])
+    ks = np.linspace(*rob["kozeny_k"], n) if rob["kozeny_k"][0] < rob["kozeny_k"][1] \
+        else np.array([rob["kozeny_k"][0]])
+    return alphas, ks
+
+
+def _worst_case(study, params, alphas, ks):
+    """max over (alpha_bar, k) of ln peak force [ln N] and of the constraint values."""
+    kw = study.scenario_kwargs()
+    aa, kk = np.meshgrid(alphas, ks, indexing="ij")
+    shape = np.broadcast_shapes(*(np.shape(params[k]) for k in DESIGN_VARIABLES))
+    design = {k: np.reshape(np.broadcast_to(params[k], shape), shape + (1,))
+              for k in DESIGN_VARIABLES}
+    kw.update(alpha_bar=aa.ravel(), kozeny_k=kk.ravel())
+    res = evaluate_design(**design, **kw)
+    cons = violations(study, res)
+    return res.log_peak_force.max(axis=-1), cons.max(axis=-1)
+
+
+def robust_design(study, n=25):
+    """The design minimising the worst-case peak force over the robustness range."""
+    alphas, ks = _scenario_grid(study)
+    params = _grid(study, n)
+    worst, cons = _worst_case(study, params, alphas, ks)
+    worst = np.where(np.all(cons <= 0, axis=0), worst, np.inf)
+    if not np.isfinite(worst).any():
+        return None
+    i = int(np.argmin(worst))
+    free = study.free_variables()
+    lo = {k: study.box[k][0] for k in free}
+    hi = {k: study.box[k][1] for k in free}
+
+    def to_params(z):
+        p = {k: np.float64(study.box[k][0]) for k in DESIGN_VARIABLES}
+        for key, zi in zip(free, np.clip(z, 0, 1)):
+            p[key] = np.float64(math.exp(math.log(lo[key]) + zi * math.log(hi[key] / lo[key]))
+                                if key == "fibre_diameter" else lo[key] + zi * (hi[key] - lo[key]))
+        return p
+
+    def penalised(z):
+        w, c = _worst_case(study, to_params(z), alphas, ks)
+        return float(w) + 1e6 * float(np.sum(np.maximum(c, 0) ** 2))
+
+    z0 = [math.log(params[k][i] / lo[k]) / math.log(hi[k] / lo[k]) if k == "fibre_diameter"
+          else (params[k][i] - lo[k]) / (hi[k] - lo[k]) for k in free]
+    res = minimize(penalised, np.array(z0), method="Nelder-Mead",
+                   options={"xatol": 1e-8, "fatol": 1e-10, "maxiter": 2000})
+    best = to_params(res.x)
+    w, c = _worst_case(study, best, alphas, ks)
+    if not np.all(c <= 1e-9) or float(w) > float(worst[i]):
+        best = {k: np.float64(params[k][i]) for k in DESIGN_VARIABLES}
+        w = worst[i]
+    return {k: float(v) for k, v in best.items()}, float(math.exp(w))
+
+
+def relaxation_gains(study, params, value, *, fraction=0.1):
+    """Active bounds and constraints at the optimum and what relaxing each would gain.
+
+    A bound is relaxed by ``fraction`` of its range (of the log range for fibre
+    diameter), within the model's validated domain; a constraint limit by
+    ``fraction`` of itself.  Returns a list of dicts.
+    """
+    rows = []
+    for key in study.free_variables():
+        lo, hi = study.box[key]
+        x = params[key]
+        log = key == "fibre_diameter"
+        span = math.log(hi / lo) if log else hi - lo
+        for side, bound in (("low", lo), ("high", hi)):
+            dist = abs(math.log(x / bound)) if log else abs(x - bound)
+            if dist > 1e-6 * span:
+                continue
+            box = dict(study.box)
+            step = span * fraction
+            if side == "low":
+                new = lo * math.exp(-step) if log else lo - step
+                if key == "sigma0":
+                    new = max(new, MODEL_DOMAIN["sigma0"][0])
+                if key != "sigma0" and new <= 0:
+                    new = lo / 2
+                box[key] = (new, hi)
+            else:
+                new = hi * math.exp(step) if log else hi + step
+                if key == "sigma0":
+                    new = min(new, MODEL_DOMAIN["sigma0"][1])
+                box[key] = (lo, new)
+            if new == bound:
+                continue
+            relaxed = optimum(_with(study, box=box), n=21)
+            gain = 1 - math.exp(relaxed[1] - value) if relaxed else 0.0
+            rows.append({"what": f"design.{key} {side} bound", "now": bound, "relaxed_to": new,
+                         "unit": DESIGN_UNITS_OUT[key], "peak_force_gain": gain})
+    result = evaluate_design(**{k: np.float64(params[k]) for k in DESIGN_VARIABLES},
+                             **study.scenario_kwargs())
+    cons = violations(study, result)
+    names = ["bottom_out"] + list(study.constraints)
+    for name, c in zip(names, cons):
+        if c < -1e-6:
+            continue
+        limits = dict(study.constraints)
+        if name == "bottom_out":
+            rows.append({"what": "no bottoming out (final porosity >= 1 %)", "now":
+                         BOTTOM_OUT_POROSITY, "relaxed_to": None, "unit": "1",
+                         "peak_force_gain": None})
+            continue
+        factor = (1 - fraction) if name.startswith("min_") else (1 + fraction)
+        limits[name] = study.constraints[name] * factor
+        relaxed = optimum(_with(study, constraints=limits), n=21)
+        gain = 1 - math.exp(relaxed[1] - value) if relaxed else 0.0
+        rows.append({"what": f"constraints.{name}", "now": study.constraints[name],
+                     "relaxed_to": limits[name], "unit": "", "peak_force_gain": gain})
+    return rows
+
+
+def warnings_for(study, params, result):
+    out = []
+    if bool(result.bottomed_out):
+        out.append("the design bottoms out (final porosity below 1 %): the model no longer "
+                   "describes the squeeze")
+    m = float(result.mass_bar)
+    if not MODEL_DOMAIN["mass_bar"][0] <= m <= MODEL_DOMAIN["mass_bar"][1]:
+        out.append(f"M_bar = {m:.3g} is outside the solver's verified range "
+                   f"{MODEL_DOMAIN['mass_bar']}")
+    elif not PUBLISHED_MASS_BAR[0] <= m <= PUBLISHED_MASS_BAR[1]:
+        out.append(f"M_bar = {m:.3g} is outside the range of the paper's figures and "
+                   f"MODEL.md's realistic drop tests ({PUBLISHED_MASS_BAR[0]:g}..."
+                   f"{PUBLISHED_MASS_BAR[1]:g}): the heuristic model was not checked there")
+    if float(result.final_porosity) < LOW_POROSITY:
+        out.append(f"final porosity {float(result.final_porosity):.1%} is below "
+                   f"{LOW_POROSITY:.0%}: most liquid is squeezed out, where Kozeny-Carman "
+                   "(eq. 6) is least reliable")
+    for key in study.free_variables():
+        lo, hi = study.box[key]
+        x = params[key]
+        span = math.log(hi / lo) if key == "fibre_diameter" else hi - lo
+        for side, b in (("lower", lo), ("upper", hi)):
+            d = abs(math.log(x / b)) if key == "fibre_diameter" else abs(x - b)
+            if d <= 1e-6 * span:
+                out.append(f"the optimum sits on the {side} bound of design.{key} ({b:g}): "
+                           "the box, not the physics, limits it")
+    out.append("alpha_bar has no published values (paper, section 5): read the robustness "
+               "table before trusting the nominal optimum")
+    return out
+
+
+def recommend(study, out_dir, *, progress=True, figures=True):
+    """Write recommendation.md, recommendation.json and figures; return the record."""
+    out_dir = Path(out_dir)
+    record = run_study(study, out_dir=out_dir, progress=progress)
+    params = {k: record["design"][k]["value"] for k in DESIGN_VARIABLES}
+    kw = study.scenario_kwargs()
+    result = evaluate_design(**{k: np.float64(v) for k, v in params.items()}, **kw)
+    hist_kw = {k: kw[k] for k in ("mass", "radius", "velocity", "viscosity", "kozeny_k",
+                                  "alpha_bar")}
+    history = impact_history(**params, **hist_kw)
+    rigid_kw = dict(hist_kw, alpha_bar=0.0)
+    rigid = impact_history(**params, **rigid_kw)
+    rigid_result = evaluate_design(**{k: np.float64(v) for k, v in params.items()},
+                                   **dict(kw, alpha_bar=0.0))
+    value = math.log(record["outputs"]["peak_force"]["value"])
+
+    alphas, ks = _scenario_grid(study)
+    aa, kk = np.meshgrid(alphas, ks, indexing="ij")
+    spread = evaluate_design(**{k: np.float64(v) for k, v in params.items()},
+                             **dict(kw, alpha_bar=aa, kozeny_k=kk))
+    robust = robust_design(study)
+    robust_rows = None
+    if robust is not None:
+        rp, rworst = robust
+        rres = evaluate_design(**{k: np.float64(v) for k, v in rp.items()}, **kw)
+        robust_rows = {"design": rp, "worst_peak_force": rworst,
+                       "nominal_peak_force": float(rres.peak_force)}
+    relax = relaxation_gains(study, params, value)
+    thick = np.linspace(*study.box["thickness"], 12) if study.box["thickness"][0] < \
+        study.box["thickness"][1] else np.array([study.box["thickness"][0]])
+    trade = tradeoff(study, thick)
+    warnings = warnings_for(study, params, result)
+
+    figs = {}
+    if figures:
+        from . import plots
+
+        figs = plots.recommendation_figures(out_dir, study, params, history, rigid, spread,
+                                            alphas, ks, trade, robust)
+    rec = {
+        "study": study.name,
+        "study_file": study.path,
+        "content_hash": study.content_hash,
+        "xphd_version": __version__,
+        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "design": record["design"],
+        "outputs": record["outputs"],
+        "history": {"time_to_peak": {"value": history.time_to_peak, "unit": "s"},
+                    "pulse_duration": {"value": history.pulse_duration, "unit": "s",
+                                       "definition": "later of 99 % of the final stroke and "
+                                                     "the force back below 1 % of its peak"}},
+        "dimensionless": {"sigma0": params["sigma0"], "alpha_bar": kw["alpha_bar"],
+                          "mass_bar": float(result.mass_bar),
+                          "h_final": float(result.h_final), "h_peak": float(result.h_peak),
+                          "force_peak_bar": float(result.force_peak_bar)},
+        "rigid_backing": {"peak_force": {"value": float(rigid_result.peak_force), "unit": "N"},
+                          "final_thickness": {"value": float(rigid_result.final_thickness),
+                                              "unit": "m"}},
+        "robustness": {"alpha_bar": [float(x) for x in alphas],
+                       "kozeny_k": [float(x) for x in ks],
+                       "peak_force": {"value": spread.peak_force.tolist(), "unit": "N",
+                                      "axes": ["alpha_bar", "kozeny_k"]},
+                       "worst_peak_force": {"value": float(spread.peak_force.max()), "unit": "N"},
+                       "robust_design": robust_rows},
+        "active_limits": relax,
+        "tradeoff": [{"thickness": h, "best_peak_force": f} for h, f, _ in trade],
+        "warnings": warnings,
+        "figures": figs,
+    }
+    write_json_atomic(out_dir / "recommendation.json", rec)
+    _write_text_atomic(out_dir / "recommendation.md", _markdown(study, rec))
+    return rec
+
+
+def _write_text_atomic(path, text):
+    import os
+
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, path)
+
+
+def _si(value, unit, digits=4):
+    from .cli import _fmt
+
+    return _fmt(value, unit, digits)
+
+
+def _markdown(study, rec):
+    d, o = rec["design"], rec["outputs"]
+    v = lambda k: o[k]["value"]
+    lines = [f"# Recommendation for study `{study.name}`", "",
+             f"From `{study.path}` (content hash `{study.content_hash[:12]}`), xphd "
+             f"{rec['xphd_version']}, {rec['created']}.", "",
+             "## Recommended layer", "",
+             "| quantity | value |", "|---|---|",
+             f"| initial compactness sigma0 | {d['sigma0']['value']:.4f} |",
+             f"| initial porosity | {d['porosity']['value']:.2%} |",
+             f"| thickness h0 | {_si(d['thickness']['value'], 'm')} |",
+             f"| fibre diameter d_f | {_si(d['fibre_diameter']['value'], 'm')} |", "",
+             "## What it achieves", "",
+             "| quantity | value |", "|---|---|",
+             f"| peak impact force | {_si(v('peak_force'), 'N')} |",
+             f"| final thickness | {_si(v('final_thickness'), 'm')} |",
+             f"| final porosity | {v('final_porosity'):.2%} |",
+             f"| stroke | {_si(v('stroke'), 'm')} |",
+             f"| time to peak | {_si(rec['history']['time_to_peak']['value'], 's')} |",
+             f"| pulse duration | {_si(rec['history']['pulse_duration']['value'], 's')} "
+             f"({rec['history']['pulse_duration']['definition']}) |",
+             f"| efficiency vs ideal absorber | {v('efficiency'):.1%} |",
+             f"| peak mean contact pressure | {_si(v('peak_mean_pressure'), 'Pa')} |",
+             f"| areal mass (imbibed) | {v('areal_mass'):.3g} kg/m^2 |",
+             f"| same layer on a rigid backing | "
+             f"{_si(rec['rigid_backing']['peak_force']['value'], 'N')} peak |", "",
+             "Dimensionless groups: " + ", ".join(
+                 f"{k} = {x:.4g}" for k, x in rec["dimensionless"].items()), "",
+             "![force against time](force_time.png)", "",
+             "![force against layer thickness](force_thickness.png)", "",
+             "![peak force over sigma0 and fibre diameter](peak_force_map.png)", "",
+             "## Trade-off with thickness", "",
+             "Best peak force at each layer thickness (sigma0 and d_f optimised):", "",
+             "| thickness | best peak force |", "|---|---|"]
+    lines += [f"| {_si(r['thickness'], 'm')} | {_si(r['best_peak_force'], 'N')} |"
+              for r in rec["tradeoff"]]
+    lines += ["", "![trade-off](tradeoff.png)", "", "## Robustness", "",
+              f"alpha_bar in [{min(rec['robustness']['alpha_bar']):g}, "
+              f"{max(rec['robustness']['alpha_bar']):g}] and k in "
+              f"[{min(rec['robustness']['kozeny_k']):g}, {max(rec['robustness']['kozeny_k']):g}]"
+              f": the recommended design's peak force spans "
+              f"{_si(min(map(min, rec['robustness']['peak_force']['value'])), 'N')} to "
+              f"{_si(rec['robustness']['worst_peak_force']['value'], 'N')}.", ""]
+    rb = rec["robustness"]["robust_design"]
+    if rb:
+        lines += ["| design | sigma0 | thickness | fibre diameter | nominal peak | worst case |",
+                  "|---|---|---|---|---|---|",
+                  f"| nominal optimum | {d['sigma0']['value']:.4f} | "
+                  f"{_si(d['thickness']['value'], 'm')} | "
+                  f"{_si(d['fibre_diameter']['value'], 'm')} | {_si(v('peak_force'), 'N')} | "
+                  f"{_si(rec['robustness']['worst_peak_force']['value'], 'N')} |",
+                  f"| min-max (robust) | {rb['design']['sigma0']:.4f} | "
+                  f"{_si(rb['design']['thickness'], 'm')} | "
+                  f"{_si(rb['design']['fibre_diameter'], 'm')} | "
+                  f"{_si(rb['nominal_peak_force'], 'N')} | {_si(rb['worst_peak_force'], 'N')} |",
+                  ""]
+    lines += ["![robustness](robustness.png)", "", "## Active bounds and constraints", ""]
+    if rec["active_limits"]:
+        lines += ["| limit | now | relaxed to | peak force gain |", "|---|---|---|---|"]
+        for r in rec["active_limits"]:
+            gain = "n/a" if r["peak_force_gain"] is None else f"{r['peak_force_gain']:.2%}"
+            relaxed = "-" if r["relaxed_to"] is None else f"{r['relaxed_to']:.4g}"
+            lines.append(f"| {r['what']} | {r['now']:.4g} | {relaxed} | {gain} |")
+    else:
+        lines.append("None: the optimum is interior.")
+    lines += ["", "## Warnings", ""] + [f"- {w}" for w in rec["warnings"]] + [""]
+    return "\n".join(lines)

@@ -1,0 +1,85 @@
+"""xphd recommend: reuses the stored optimisation, writes md/json/figures with units."""
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import xphd
+from xphd.cli import main
+from xphd.recommend import _scenario_grid, _worst_case
+from xphd.study import load_study
+
+ROOT = Path(__file__).resolve().parent.parent
+DROP = ROOT / "studies" / "drop-test.toml"
+
+
+@pytest.fixture(scope="module")
+def recommended(tmp_path_factory):
+    out = tmp_path_factory.mktemp("rec")
+    assert main(["recommend", str(DROP), "--out", str(out), "--quiet"]) == 0
+    return out, json.loads((out / "recommendation.json").read_text())
+
+
+def test_files_and_units(recommended):
+    out, rec = recommended
+    assert (out / "recommendation.md").read_text().startswith("# Recommendation for study")
+    for name in rec["figures"].values():
+        data = (out / name).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
+    assert set(rec["figures"]) == {"force_time", "force_thickness", "peak_force_map",
+                                   "tradeoff", "robustness"}
+    assert rec["outputs"]["peak_force"]["unit"] == "N"
+    assert rec["history"]["pulse_duration"]["unit"] == "s"
+    assert 0 < rec["history"]["time_to_peak"]["value"] < rec["history"]["pulse_duration"]["value"]
+
+
+def test_reuses_the_stored_optimisation(recommended):
+    out, rec = recommended
+    best = json.loads((out / "best.json").read_text())
+    assert best["design"] == rec["design"]
+    # a second recommend adds no search trials
+    before = best["search_trials"]
+    assert main(["recommend", str(DROP), "--out", str(out), "--quiet"]) == 0
+    assert json.loads((out / "best.json").read_text())["search_trials"] == before
+
+
+def test_robust_design_beats_nominal_worst_case(recommended):
+    _, rec = recommended
+    rb = rec["robustness"]["robust_design"]
+    assert rb["worst_peak_force"] <= rec["robustness"]["worst_peak_force"]["value"] * (1 + 1e-9)
+    assert rb["nominal_peak_force"] >= rec["outputs"]["peak_force"]["value"] * (1 - 1e-6)
+
+
+def test_worst_case_is_the_max_over_the_range():
+    study = load_study(DROP)
+    alphas, ks = _scenario_grid(study)
+    p = {"sigma0": 0.1, "thickness": 4e-3, "fibre_diameter": 5e-6}
+    w, _ = _worst_case(study, {k: np.float64(v) for k, v in p.items()}, alphas, ks)
+    kw = study.scenario_kwargs()
+    direct = max(float(xphd.evaluate_design(**p, **dict(kw, alpha_bar=a, kozeny_k=k))
+                       .log_peak_force) for a in alphas for k in ks)
+    assert float(w) == pytest.approx(direct, rel=1e-14)
+
+
+def test_active_bounds_and_gains(recommended):
+    _, rec = recommended
+    whats = {r["what"] for r in rec["active_limits"]}
+    assert "design.thickness high bound" in whats  # thicker is always better (MODEL.md)
+    gain = next(r for r in rec["active_limits"] if r["what"] == "design.thickness high bound")
+    assert 0 < gain["peak_force_gain"] < 1
+    assert any("upper bound of design.thickness" in w for w in rec["warnings"])
+
+
+def test_tradeoff_decreases_with_thickness(recommended):
+    _, rec = recommended
+    forces = [r["best_peak_force"] for r in rec["tradeoff"]]
+    assert all(b < a for a, b in zip(forces, forces[1:]))
+    assert forces[-1] == pytest.approx(rec["outputs"]["peak_force"]["value"], rel=1e-4)
+
+
+def test_figures_command(tmp_path, capsys):
+    assert main(["figures", "--out", str(tmp_path)]) == 0
+    pngs = sorted(p.name for p in tmp_path.glob("*.png"))
+    assert pngs == ["fig5_equivalent_radius.png", "fig6_pressure.png", "fig7_lift_force.png",
+                    "fig8_impact_force.png", "fig9_final_thickness.png"]
