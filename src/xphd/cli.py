@@ -103,13 +103,45 @@ def cmd_sweep(args):
 
     study = load_study(args.study)
     out = Path(args.out) if args.out else Path("results") / study.name / "sweep.h5"
-    info = run_sweep(study, out, progress=not args.quiet)
+    if args.scheduler or args.workers:
+        info = _sweep_on_dask(study, out, args)
+    else:
+        info = run_sweep(study, out, progress=not args.quiet)
     shape = " x ".join(f"{n} {d}" for d, n in info["shape"].items())
     print(f"sweep {study.name}: {info['points']:,} points ({shape}) in {info['seconds']:.2f} s "
           f"({info['points'] / info['seconds']:,.0f} points/s), "
           f"{info['bytes'] / 1e6:.1f} MB{' (resumed)' if info['resumed'] else ''}")
     print(f"wrote {out}")
     return EXIT_OK
+
+
+def _sweep_on_dask(study, out, args):
+    from .sweep import dask_compute, run_sweep
+
+    if args.workers is not None and args.workers < 1:
+        raise CommandError(f"--workers: must be >= 1, got {args.workers}")
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise CommandError("--scheduler/--workers need dask.distributed: "
+                           "pip install 'xphd[distributed]'") from None
+    if args.scheduler:
+        try:
+            client = Client(args.scheduler, timeout="10s")
+        except (OSError, TimeoutError) as exc:
+            raise CommandError(f"--scheduler {args.scheduler}: cannot connect "
+                               f"({type(exc).__name__})") from None
+        cluster = None
+    else:
+        cluster = LocalCluster(n_workers=args.workers, threads_per_worker=1,
+                               processes=True, dashboard_address=None)
+        client = Client(cluster)
+    try:
+        return run_sweep(study, out, progress=not args.quiet, compute=dask_compute(client))
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
 
 
 def _add_sweep(sub):
@@ -119,6 +151,11 @@ def _add_sweep(sub):
                                    "block by block; an interrupted sweep resumes.")
     p.add_argument("study", help="study file (TOML)")
     p.add_argument("--out", help="output file (default results/<name>/sweep.h5)")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="compute blocks on a dask.distributed scheduler (tcp://host:8786)")
+    where.add_argument("--workers", type=int, metavar="N",
+                       help="compute blocks on a local dask cluster of N worker processes")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_sweep)
 

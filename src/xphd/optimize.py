@@ -16,6 +16,7 @@ import math
 import multiprocessing
 import os
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -35,6 +36,10 @@ __all__ = ["run_study", "open_optuna_study", "best_design", "objective", "violat
 # microseconds.  (Used for shared storages; a local run locks its folder and
 # fails every leftover RUNNING trial at once.)
 STALE_SECONDS = 30.0
+# Database storages: a trial whose heartbeat is older than GRACE_SECONDS is failed
+# (and retried); our trials live for milliseconds, one heartbeat each suffices.
+HEARTBEAT_SECONDS = 2
+GRACE_SECONDS = 8
 DESIGN_UNITS_OUT = {"sigma0": "1", "thickness": "m", "fibre_diameter": "m"}
 _SOURCE = "source"
 
@@ -115,9 +120,12 @@ def storage_for(out_dir, url=None):
     """
     if url:
         if url.startswith(("sqlite", "postgresql", "mysql")):
-            retry = optuna.storages.RetryFailedTrialCallback(max_retry=3)
-            return optuna.storages.RDBStorage(url, heartbeat_interval=5, grace_period=20,
-                                              failed_trial_callback=retry)
+            with warnings.catch_warnings():  # heartbeats are "experimental" in optuna
+                warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+                retry = optuna.storages.RetryHeartbeatStaleTrialCallback(max_retry=3)
+                return optuna.storages.RDBStorage(
+                    url, heartbeat_interval=HEARTBEAT_SECONDS, grace_period=GRACE_SECONDS,
+                    heartbeat_stale_trial_callback=retry)
         return url
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -192,8 +200,9 @@ def fail_stale(opt, older_than=STALE_SECONDS):
     Storages with a heartbeat use optuna's own check (which also retries them).
     """
     storage = opt._storage
-    if isinstance(storage, optuna.storages.RDBStorage) and storage.is_heartbeat_enabled():
+    if _has_heartbeat(opt):
         optuna.storages.fail_stale_trials(opt)
+        return
     now = _dt.datetime.now()
     for trial in opt.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
         started = trial.datetime_start
@@ -203,6 +212,13 @@ def fail_stale(opt, older_than=STALE_SECONDS):
                 storage.set_trial_state_values(trial._trial_id, TrialState.FAIL)
             except Exception:  # another worker got there first
                 pass
+
+
+def _has_heartbeat(opt):
+    # optuna wraps an RDBStorage in its caching storage; both speak BaseHeartbeat
+    from optuna.storages._heartbeat import is_heartbeat_enabled
+
+    return is_heartbeat_enabled(opt._storage)
 
 
 def search_count(opt):
@@ -218,13 +234,19 @@ def _search_loop(study, opt, target, batch, on_progress=None):
     by the storage in order); a surplus trial is told FAIL as over budget.
     """
     dists = distributions(study)
-    heartbeat = isinstance(opt._storage, optuna.storages.RDBStorage) and \
-        opt._storage.is_heartbeat_enabled()
+    heartbeat = _has_heartbeat(opt)
     fail_stale(opt)
     while True:
         trials = opt.get_trials(deepcopy=False)
         remaining = target - sum(1 for t in trials if _counted(t))
         if remaining <= 0:
+            # on a shared storage, stay until the other workers' trials are told: one
+            # of a dead worker fails by its heartbeat, is retried, and we run it
+            if heartbeat and any(_counted(t) and t.state == TrialState.RUNNING
+                                 for t in trials):
+                time.sleep(0.5)
+                fail_stale(opt)
+                continue
             return
         asked = []
         try:
@@ -248,12 +270,9 @@ def _search_loop(study, opt, target, batch, on_progress=None):
                     for name, value in zip(names, cons[:, i]):
                         trial.set_constraint(name, float(value))
                     opt.tell(trial, float(values[i]))
-            over_budget = len(keep) < len(asked)
             asked = []
             if on_progress:
                 on_progress()
-            if over_budget:
-                return
         finally:
             for trial in asked:  # interrupted mid-batch: leave nothing RUNNING
                 try:

@@ -21,7 +21,7 @@ from . import __version__
 from .study import DESIGN_VARIABLES, SCENARIO_KEYS
 
 __all__ = ["SWEEP_VARIABLES", "sweep_axes", "run_sweep", "open_sweep", "SweepFileError",
-           "COORD_UNITS"]
+           "COORD_UNITS", "dask_compute"]
 
 #: Data variables of a sweep and their units (as in design.OUTPUT_UNITS).
 SWEEP_VARIABLES = {
@@ -125,6 +125,35 @@ def _compute_block(study, axes, block):
     kwargs["liquid_density"] = study.scenario["liquid_density"]
     result = evaluate_design(**{k: values[k] for k in DESIGN_VARIABLES}, **kwargs)
     return {name: getattr(result, name) for name in SWEEP_VARIABLES}
+
+
+def _compute_indexed(study, axes, index, block):
+    return index, _compute_block(study, axes, block)
+
+
+def dask_compute(client, in_flight=None):
+    """A ``compute`` for :func:`run_sweep` that runs blocks on a dask.distributed client.
+
+    At most ``in_flight`` blocks (default: twice the worker threads) are pending at
+    once, so memory stays bounded; results stream back to the single writer.
+    """
+    from distributed import as_completed
+
+    def compute(study, axes, blocks):
+        limit = in_flight or 2 * max(1, sum(client.nthreads().values()))
+        todo = iter(blocks)
+        pending = as_completed()
+        study_f, axes_f = client.scatter([study, axes], broadcast=True)
+        for _, item in zip(range(limit), todo):
+            pending.add(client.submit(_compute_indexed, study_f, axes_f, *item, pure=False))
+        for future in pending:
+            yield future.result()
+            future.release()
+            nxt = next(todo, None)
+            if nxt is not None:
+                pending.add(client.submit(_compute_indexed, study_f, axes_f, *nxt, pure=False))
+
+    return compute
 
 
 def _create(path, study, axes, chunks, n_blocks, compression):
