@@ -24,6 +24,8 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--side", type=int, default=200, help="points per design axis")
     parser.add_argument("--compression", default="none")
+    parser.add_argument("--workers", type=int, default=2,
+                        help="also run the sweep on a local dask cluster of N workers (0: no)")
     args = parser.parse_args(argv)
     text = (ROOT / "studies" / "drop-test.toml").read_text()
     base = load_study(ROOT / "studies" / "drop-test.toml")
@@ -49,12 +51,27 @@ def main(argv=None):
                         "bottomed_out == 0", "--where", "peak_force < 3 kN", "--sort",
                         "peak_force", "--limit", "10"], check=True, capture_output=True)
         query = time.perf_counter() - t0
+        dask_line = ""
+        if args.workers:
+            from distributed import Client, LocalCluster
+
+            from xphd.sweep import dask_compute
+
+            with LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
+                              dashboard_address=None) as cluster, Client(cluster) as client:
+                t0 = time.perf_counter()
+                dinfo = run_sweep(study, Path(tmp) / "dask.h5", progress=False,
+                                  compute=dask_compute(client))
+                dtime = time.perf_counter() - t0
+            dask_line = (f"\ndask.distributed, {args.workers} local workers: {dtime:.2f} s "
+                         f"({n / dtime:,.0f} points/s), speed-up against the serial sweep "
+                         f"{info['seconds'] / dtime:.2f}x (file {dinfo['bytes'] / 1e6:.0f} MB)")
     print(f"| sweep points | compression | sweep time | sweep points/s | bare kernel points/s "
           f"| file size | query (fresh process) |")
     print("|---:|---|---:|---:|---:|---:|---:|")
     print(f"| {n:,} | {args.compression} | {info['seconds']:.2f} s | "
           f"{n / info['seconds']:,.0f} | {kernel:,.0f} | {info['bytes'] / 1e6:.0f} MB | "
-          f"{query:.2f} s |")
+          f"{query:.2f} s |" + dask_line)
 
 
 if __name__ == "__main__":
