@@ -42,6 +42,13 @@ def _h_m(h_m, sigma0=None):
     return h
 
 
+def _checked(h_m, sigma0, alpha_bar):
+    """Validated (H_m, sigma0, rho_bar) arrays for the functions of a compressed layer."""
+    s = _sigma0(sigma0)
+    h = _h_m(h_m, s)
+    return h, s, equivalent_radius(h, alpha_bar)
+
+
 def _mass_bar(mass_bar):
     return check_range("mass_bar", mass_bar, 0.0, None)
 
@@ -97,9 +104,7 @@ def pressure(x, h_m, sigma0, alpha_bar):
         p_bar [-]; multiply by eta rho_i w / D for pascals.
     """
     xx = check_range("x", x, 0.0, None, low_open=False)
-    s = _sigma0(sigma0)
-    h = _h_m(h_m, s)
-    rho = equivalent_radius(h, alpha_bar)
+    h, s, rho = _checked(h_m, sigma0, alpha_bar)
     inner = rho * rho / (rho * (h - s) + xx * xx) ** 2 - 1.0 / (1.0 - s) ** 2
     p = s * s * rho / 4.0 * inner
     return np.where(xx * xx <= rho * (1.0 - h), p, 0.0)
@@ -122,9 +127,7 @@ def lift_force(h_m, sigma0, alpha_bar):
     numpy.ndarray
         F_bar = pi sigma0^2 / (2 (1 - sigma0)^2) rho_bar^2 (1 - H_m)^2 / (H_m - sigma0) [-].
     """
-    s = _sigma0(sigma0)
-    h = _h_m(h_m, s)
-    rho = equivalent_radius(h, alpha_bar)
+    h, s, rho = _checked(h_m, sigma0, alpha_bar)
     return lift_scale(s) * rho * rho * (1.0 - h) ** 2 / (h - s)
 
 
