@@ -190,7 +190,11 @@ def open_optuna_study(study, storage, *, new=False, seed_offset=0):
 
 
 def _counted(trial):
-    return (trial.user_attrs.get(_SOURCE) == "search"
+    """A search trial that counts towards the budget: finished, or running now.
+
+    Everything but the polish trials is a search trial, also a trial whose worker
+    died before it could label it."""
+    return (trial.user_attrs.get(_SOURCE) != "polish"
             and trial.state in (TrialState.COMPLETE, TrialState.RUNNING))
 
 
@@ -201,8 +205,10 @@ def fail_stale(opt, older_than=STALE_SECONDS):
     """
     storage = opt._storage
     if _has_heartbeat(opt):
-        optuna.storages.fail_stale_trials(opt)
-        return
+        optuna.storages.fail_stale_trials(opt)  # fails and retries by heartbeat
+        # a worker killed between ask and its first heartbeat leaves a trial the
+        # heartbeat check never sees: fail it by age
+        older_than = max(older_than, STALE_SECONDS)
     now = _dt.datetime.now()
     for trial in opt.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
         started = trial.datetime_start
@@ -242,8 +248,7 @@ def _search_loop(study, opt, target, batch, on_progress=None):
         if remaining <= 0:
             # on a shared storage, stay until the other workers' trials are told: one
             # of a dead worker fails by its heartbeat, is retried, and we run it
-            if heartbeat and any(_counted(t) and t.state == TrialState.RUNNING
-                                 for t in trials):
+            if heartbeat and any(t.state == TrialState.RUNNING for t in trials):
                 time.sleep(0.5)
                 fail_stale(opt)
                 continue
