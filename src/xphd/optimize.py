@@ -256,7 +256,9 @@ def _search_loop(study, opt, target, batch, on_progress=None):
         asked = []
         try:
             for _ in range(min(batch, remaining)):
-                trial = opt.ask(dists)
+                with warnings.catch_warnings():  # we send the heartbeat ourselves
+                    warnings.filterwarnings("ignore", "Heartbeat of storage", UserWarning)
+                    trial = opt.ask(dists)
                 if heartbeat:
                     opt._storage.record_heartbeat(trial._trial_id)
                 trial.set_user_attr(_SOURCE, "search")
