@@ -1,5 +1,8 @@
 """Numba kernels of the impact solution.  Private: plain float64, no validation.
 
+fastmath stays off and division follows numpy's rules (error_model="numpy"), so
+NaN and inf propagate instead of raising inside parallel loops.
+
 Notation (MODEL.md): s = sigma0, a = alpha_bar, H = H_m, u = H - s (the gap),
 t = ln u, e = 1 - H (the stroke done), q(H) = rho_bar(H) (1 - H).
 
@@ -51,19 +54,19 @@ _FAST_TOL = 1e-6
 _EXACT_TOL = 1e-9
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _q(e, h, a):
     """q = rho_bar (1 - H) = e (1 + a e / H), no cancellation near H = 1."""
     return e * (1.0 + a * e / h)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _dq(h, a):
     """dq/dH = -a/H^2 - (1 - a)."""
     return -a / (h * h) - (1.0 - a)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _f_quadrature_e(e, s, a):
     """f = -int_0^e eps^2 (1 + a eps/(1 - eps))^2 / (1 - s - eps) d eps (18a)."""
     one_s = 1.0 - s
@@ -81,7 +84,7 @@ def _f_quadrature_e(e, s, a):
     return -e * total
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _t_panel(start, width, s, a, nodes, weights):
     one_s = 1.0 - s
     total = 0.0
@@ -93,7 +96,7 @@ def _t_panel(start, width, s, a, nodes, weights):
     return width * total
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _f_quadrature_t(t, s, a):
     """f = -int_t^ln(1-s) q(s + exp(tau))^2 d tau (18a in the gap's logarithm)."""
     length = math.log1p(-s) - t
@@ -109,7 +112,7 @@ def _f_quadrature_t(t, s, a):
     return -total
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _constants(s, a):
     """Per-point constants of the closed form: ln(1 - s), q(s)^2, K1, K0, gamma^2/2."""
     beta = 1.0 - 2.0 * a
@@ -120,7 +123,7 @@ def _constants(s, a):
     return math.log1p(-s), q_s * q_s, k1, k0, 0.5 * gamma * gamma, a * a / s
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _f_closed_terms(t, e, h, k):
     """f = q(s)^2 (t - ln(1 - s)) + R(H), R = int_1^H [q^2 - q(s)^2]/(h - s) dh.
 
@@ -136,12 +139,12 @@ def _f_closed_terms(t, e, h, k):
     return pole + r1 + r2 + r3, size
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _f_closed(t, e, h, k):
     return _f_closed_terms(t, e, h, k)[0]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _f(t, e, h, s, a, k):
     """f (18a) at a state, to about 1e-14 relative wherever it is evaluated."""
     if e <= _QUADRATURE_LIMIT * (1.0 - s):
@@ -152,7 +155,7 @@ def _f(t, e, h, s, a, k):
     return _f_quadrature_t(t, s, a)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _f_fast(t, e, h, s, a, k):
     """(f, exact) for the Newton iterations: the closed form (relative error < 1e-7)
     where only the quadrature in t would be exact (then exact is False and the
@@ -163,24 +166,24 @@ def _f_fast(t, e, h, s, a, k):
     return value, size <= _CANCELLATION_LIMIT * abs(value)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _from_t(t, s):
     u = math.exp(t)
     return t, u, (1.0 - s) - u, s + u
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _from_e(e, s):
     u = (1.0 - s) - e
     return math.log(u), u, e, 1.0 - e
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _in_e_mode(e, s):
     return e <= _QUADRATURE_LIMIT * (1.0 - s)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _f_at_h(h, s, a):
     """f at a given H (public f_alpha): u and e straight from H, no rounding trap."""
     u = h - s
@@ -190,7 +193,7 @@ def _f_at_h(h, s, a):
     return _f(math.log(u), e, h, s, a, _constants(s, a))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _state_from_e(e, s):
     """State for a stroke e, carried by e where e resolves it, else by t."""
     if _in_e_mode(e, s):
@@ -198,7 +201,7 @@ def _state_from_e(e, s):
     return _from_t(math.log((1.0 - s) - e), s)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _halley_step(t, u, e, h, r, r_t, r_tt, s, lo_t, hi_t):
     """One Halley step on a residual r with t-derivatives r_t, r_tt, in e or t by
     the state's mode (Newton's step where Halley's denominator degenerates).
@@ -228,13 +231,13 @@ def _halley_step(t, u, e, h, r, r_t, r_tt, s, lo_t, hi_t):
     return t, u, e, h, step, clamped
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _scaled(step, e, s, scale):
     """A step from _halley_step made relative: e-mode steps already are."""
     return step if _in_e_mode(e, s) else step / scale
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _from_tau(tau, s, log_one_s):
     """State at tau = ln(1 - s) - t = -ln(1 - e/(1 - s)) > 0: u and e both exact."""
     one_s = 1.0 - s
@@ -244,7 +247,7 @@ def _from_tau(tau, s, log_one_s):
     return log_one_s - tau, u, e, s + u if u < e else 1.0 - e
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _final_gap(s, a, c, k):
     """Root of v = 1 + c f = 0 (H_mf).  Returns the state (t, u, e, H).
 
@@ -261,8 +264,8 @@ def _final_gap(s, a, c, k):
     # upper bounds on tau: the deep asymptote (R frozen at R(s) >= R(H)) and the
     # shallow one, f ~ -e^3/(3(1-s)) (1 + 3/4 e (2a + 1/(1-s)) + ...)
     tau = (1.0 / c + r_s) / k[1]
-    e1 = (3.0 * one_s / c) ** (1.0 / 3.0)
-    e0 = e1 / (1.0 + 0.75 * e1 * (2.0 * a + 1.0 / one_s)) ** (1.0 / 3.0)
+    e1 = np.cbrt(3.0 * one_s / c)
+    e0 = e1 / np.cbrt(1.0 + 0.75 * e1 * (2.0 * a + 1.0 / one_s))
     if e0 < one_s:
         tau = min(tau, -math.log1p(-e0 / one_s))
     exact = True
@@ -283,7 +286,7 @@ def _final_gap(s, a, c, k):
     return _from_tau(tau, s, k[0])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _times_exp(x, dz):
     """x exp(dz), by the series for the small last steps of an iteration."""
     if abs(dz) < 1e-4:  # series error < dz^4/24 < 5e-18
@@ -291,7 +294,7 @@ def _times_exp(x, dz):
     return x * math.exp(dz)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _halley_dz(tau, f, e, h, u, a, log_c):
     """Halley step in z = ln(tau) on L(z) = ln(-f) + ln(c) = 0 (f < 0).
 
@@ -309,17 +312,19 @@ def _halley_dz(tau, f, e, h, u, a, log_c):
     return -res / lz
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _peak_residual(t, u, e, h, v, s, a, c):
     """P = v (q - 2u q') - c q^3 with dP/dt and d2P/dt2 (t = ln u, v = w/w0).
 
     P = 0 <=> d ln F_S / dt = 0 (trap 3 of MODEL.md, multiplied by v q / ...);
     primes are d/dH, and d/dt = u d/dH.
     """
-    q = _q(e, h, a)
-    dq = _dq(h, a)
-    d2q = 2.0 * a / (h * h * h)
-    d3q = -6.0 * a / (h * h * h * h)
+    inv_h = 1.0 / h
+    a_h2 = a * inv_h * inv_h
+    q = e * (1.0 + a * e * inv_h)
+    dq = -a_h2 - (1.0 - a)
+    d2q = 2.0 * a_h2 * inv_h
+    d3q = -3.0 * d2q * inv_h
     g1 = q - 5.0 * u * dq
     g2 = dq + 2.0 * u * d2q
     p = v * (q - 2.0 * u * dq) - c * q * q * q
@@ -330,7 +335,7 @@ def _peak_residual(t, u, e, h, v, s, a, c):
     return p, dp, d2p
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _solve_one(s, a, mass_bar):
     """H_mf, ln(H_mf - s), H_m at peak, peak F_S, ln(peak F_S) for one point."""
     one_s = 1.0 - s
@@ -399,7 +404,7 @@ def _solve_one(s, a, mass_bar):
     return h_mf, t_mf, h, force, log_force
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def _solve_many(s, a, mass_bar, h_final, log_gap, h_peak, force, log_force):
     for i in prange(s.size):
         h_final[i], log_gap[i], h_peak[i], force[i], log_force[i] = _solve_one(
@@ -407,7 +412,7 @@ def _solve_many(s, a, mass_bar, h_final, log_gap, h_peak, force, log_force):
         )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _solve_serial(s, a, mass_bar, h_final, log_gap, h_peak, force, log_force):
     for i in range(s.size):
         h_final[i], log_gap[i], h_peak[i], force[i], log_force[i] = _solve_one(
@@ -415,20 +420,20 @@ def _solve_serial(s, a, mass_bar, h_final, log_gap, h_peak, force, log_force):
         )
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def _f_many(h, s, a, out):
     for i in prange(h.size):
         out[i] = _f_at_h(h[i], s[i], a[i])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _f_at_t(t, s, a):
     """f at t = ln(H - s): the form that stays exact for gaps below 1e-300."""
     t, u, e, h = _from_t(t, s)
     return _f(t, e, h, s, a, _constants(s, a))
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def _f_many_t(t, s, a, out):
     for i in prange(t.size):
         out[i] = _f_at_t(t[i], s[i], a[i])
