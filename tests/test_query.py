@@ -30,6 +30,11 @@ def test_sel_nearest_with_units(sweep_file, capsys):
     assert {r["mass"] for r in out["rows"]} == {1.0}
     assert len(out["rows"]) == 3 * 5 * 7
     assert out["units"]["peak_force"] == "N" and out["units"]["thickness"] == "m"
+    ds = open_sweep(sweep_file)
+    for row in out["rows"][::17]:  # each row holds the values stored at its labels
+        point = ds.sel({d: row[d] for d in ds.dims})
+        for name in ds.data_vars:
+            assert row[name] == point[name].item(), name
 
 
 def test_where_sort_limit(sweep_file, capsys):

@@ -84,9 +84,11 @@ def _values(ds, name):
 
 def query(ds, *, sel=(), where=(), sort=None, descending=False, limit=20):
     """Rows (list of dicts, SI values) and the column units, for a query on a sweep."""
+    origin = {}  # index in the file of each --sel dimension's one label
     for text in sel:
         dim, value = parse_sel(ds, text)
-        ds = ds.sel({dim: value}, method="nearest").expand_dims(dim)
+        origin[dim] = int(ds.indexes[dim].get_indexer([value], method="nearest")[0])
+        ds = ds.isel({dim: [origin[dim]]})
     conditions = [parse_where(ds, text) for text in where]
     if sort is not None and sort not in ds.variables:
         raise QueryError(f"--sort {sort!r}: no variable or coordinate {sort!r}")
@@ -112,28 +114,41 @@ def query(ds, *, sel=(), where=(), sort=None, descending=False, limit=20):
     if limit is not None:
         idx = idx[:limit]
     columns = list(ds.dims) + [v for v in ds.data_vars if v in SWEEP_VARIABLES]
-    rows = _gather(ds, columns, idx)
+    rows = _gather(ds, columns, idx, origin)
     units = {c: _unit_of(ds, c) for c in columns}
     return rows, units, total
 
 
-def _gather(ds, columns, idx):
-    """The values of ``columns`` at flat indices ``idx``: point reads for a few rows,
-    whole variables for many."""
+def _gather(ds, columns, idx, origin):
+    """The values of ``columns`` at flat indices ``idx``: point reads straight from the
+    HDF5 datasets for a few rows (xarray's indexing costs ~1 ms a point), whole
+    variables for many."""
     dims = list(ds.dims)
     shape = tuple(ds.sizes[d] for d in dims)
     multi = np.unravel_index(idx, shape) if len(idx) else [np.array([], int)] * len(shape)
     out = {}
-    for name in columns:
-        if name in ds.dims:
-            out[name] = ds[name].values[multi[dims.index(name)]]
-            continue
-        da = ds[name].transpose(*dims)
-        if len(idx) <= 256:
-            out[name] = np.array([da[tuple(int(m[i]) for m in multi)].values
-                                  for i in range(len(idx))])
-        else:
-            out[name] = da.values.ravel()[idx]
+    source = ds.encoding.get("source")
+    direct = source is not None and len(idx) <= 256 and all(
+        ds[c].dims == tuple(dims) for c in columns if c not in ds.dims)
+    handle = None
+    if direct:
+        import h5py
+
+        handle = h5py.File(source, "r")
+    try:
+        for name in columns:
+            if name in ds.dims:
+                out[name] = ds[name].values[multi[dims.index(name)]]
+            elif handle is not None:
+                dset = handle[name]
+                offsets = [origin.get(d, 0) for d in dims]
+                out[name] = np.array([dset[tuple(int(m[i]) + o for m, o in zip(multi, offsets))]
+                                      for i in range(len(idx))])
+            else:
+                out[name] = ds[name].transpose(*dims).values.ravel()[idx]
+    finally:
+        if handle is not None:
+            handle.close()
     return [{name: out[name][i].item() for name in columns} for i in range(len(idx))]
 
 
