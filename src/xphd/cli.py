@@ -285,6 +285,9 @@ def main(argv=None):
         print("xphd: interrupted; finished work is stored, rerun the same command to continue",
               file=sys.stderr)
         return EXIT_INTERRUPTED
+    except BrokenPipeError:  # output piped into head & co.: stop quietly
+        sys.stderr.close()
+        return EXIT_OK
 
 
 if __name__ == "__main__":
