@@ -66,8 +66,8 @@ def main(argv=None):
             dask_line = (f"\ndask.distributed, {args.workers} local workers: {dtime:.2f} s "
                          f"({n / dtime:,.0f} points/s), speed-up against the serial sweep "
                          f"{info['seconds'] / dtime:.2f}x (file {dinfo['bytes'] / 1e6:.0f} MB)")
-    print(f"| sweep points | compression | sweep time | sweep points/s | bare kernel points/s "
-          f"| file size | query (fresh process) |")
+    print("| sweep points | compression | sweep time | sweep points/s | bare kernel points/s "
+          "| file size | query (fresh process) |")
     print("|---:|---|---:|---:|---:|---:|---:|")
     print(f"| {n:,} | {args.compression} | {info['seconds']:.2f} s | "
           f"{n / info['seconds']:,.0f} | {kernel:,.0f} | {info['bytes'] / 1e6:.0f} MB | "

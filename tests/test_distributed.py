@@ -7,7 +7,6 @@ import sys
 import time
 from pathlib import Path
 
-import optuna
 import pytest
 import xarray as xr
 from optuna.trial import TrialState

@@ -1,7 +1,6 @@
 """Optimisation studies: the run, its storage, resume and the optimum's quality."""
 import json
 import math
-import os
 import signal
 import subprocess
 import sys
@@ -17,7 +16,7 @@ from scipy.optimize import minimize
 import xphd.optimize as opt_mod
 from xphd.cli import main
 from xphd.optimize import objective, open_optuna_study, run_study, storage_for
-from xphd.study import DESIGN_VARIABLES, StudyError, load_study, parse_study
+from xphd.study import DESIGN_VARIABLES, load_study
 
 ROOT = Path(__file__).resolve().parent.parent
 STUDIES = sorted((ROOT / "studies").glob("*.toml"))

@@ -432,8 +432,3 @@ def _f_at_t(t, s, a):
     t, u, e, h = _from_t(t, s)
     return _f(t, e, h, s, a, _constants(s, a))
 
-
-@njit(cache=True, parallel=True, error_model="numpy")
-def _f_many_t(t, s, a, out):
-    for i in prange(t.size):
-        out[i] = _f_at_t(t[i], s[i], a[i])

@@ -5,7 +5,7 @@ velocity), a liquid (viscosity) and a backing (alpha_bar), with the
 Kozeny-Carman constant k of eq. (6).  Everything here is SI.
 """
 import math
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 
 import numpy as np
 from scipy.integrate import solve_ivp

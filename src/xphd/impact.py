@@ -83,8 +83,3 @@ def solve_impact(sigma0, alpha_bar, mass_bar):
     _kernels._solve_many(*flat, *outs)
     return ImpactSolution(*(o.reshape(shape) for o in outs))
 
-
-def solve_impact_scalar(sigma0, alpha_bar, mass_bar):
-    """Unchecked scalar fast path: tuple (h_final, log_gap_final, h_peak,
-    force_peak, log_force_peak) for already validated floats (a few microseconds)."""
-    return _kernels._solve_one(float(sigma0), float(alpha_bar), float(mass_bar))

@@ -11,7 +11,6 @@ is then polished with SLSQP and stored as one more trial (source "polish").
 """
 import datetime as _dt
 import json
-import logging
 import math
 import multiprocessing
 import os
