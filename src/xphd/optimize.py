@@ -392,7 +392,7 @@ def _run_parallel(study, storage_url, out_dir, target, batch, jobs, new, progres
         raise RuntimeError(f"{len(bad)} worker process(es) failed (exit codes {bad})")
 
 
-def design_record(study, params, result, *, source, opt, trials):
+def design_record(study, params, result, *, source, trials):
     """The JSON-ready record of a design: values with units, provenance."""
     design = {k: {"value": float(params.get(k, study.box[k][0])), "unit": DESIGN_UNITS_OUT[k]}
               for k in DESIGN_VARIABLES}
@@ -493,7 +493,7 @@ def _run_locked(study, out_dir, target, batch, storage_url, jobs, new, progress)
         polish_seconds = time.perf_counter() - t0
         if polished is not None:
             params, result, source = polished
-    record = design_record(study, params, result, source=source, opt=opt,
+    record = design_record(study, params, result, source=source,
                            trials=search_count(opt))
     record["timing"] = {"search_seconds": search_seconds, "polish_seconds": polish_seconds}
     write_json_atomic(out_dir / "best.json", record)

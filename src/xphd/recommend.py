@@ -5,6 +5,7 @@ writes recommendation.md, recommendation.json and PNG figures.
 """
 import datetime as _dt
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -15,21 +16,13 @@ from ._validate import MODEL_DOMAIN
 from .design import BOTTOM_OUT_POROSITY, evaluate_design, impact_history
 from .optimize import (DESIGN_UNITS_OUT, objective, polish, run_study, violations,
                        write_json_atomic)
-from .study import DESIGN_VARIABLES, Study
+from .study import DESIGN_VARIABLES
 
 __all__ = ["recommend", "robust_design", "tradeoff", "relaxation_gains"]
 
 #: M_bar of the paper's figures (1e-3, 0.1) up to MODEL.md's realistic drop tests (30).
 PUBLISHED_MASS_BAR = (1e-3, 30.0)
 LOW_POROSITY = 0.05
-
-
-def _with(study, **changes):
-    """A copy of a study with some scenario/box/constraint fields replaced."""
-    fields = {f: getattr(study, f) for f in Study.__dataclass_fields__}
-    for key, value in changes.items():
-        fields[key] = value
-    return Study(**fields)
 
 
 def _grid(study, n):
@@ -68,7 +61,7 @@ def tradeoff(study, thicknesses):
     for h in thicknesses:
         box = dict(study.box)
         box["thickness"] = (float(h), float(h))
-        best = optimum(_with(study, box=box), n=31)
+        best = optimum(replace(study, box=box), n=31)
         out.append((float(h), math.exp(best[1]) if best else math.nan,
                     best[0] if best else None))
     return out
@@ -166,7 +159,7 @@ def relaxation_gains(study, params, value, *, fraction=0.1):
                 box[key] = (lo, new)
             if new == bound:
                 continue
-            relaxed = optimum(_with(study, box=box), n=21)
+            relaxed = optimum(replace(study, box=box), n=21)
             gain = 1 - math.exp(relaxed[1] - value) if relaxed else 0.0
             rows.append({"what": f"design.{key} {side} bound", "now": bound, "relaxed_to": new,
                          "unit": DESIGN_UNITS_OUT[key], "peak_force_gain": gain})
@@ -185,7 +178,7 @@ def relaxation_gains(study, params, value, *, fraction=0.1):
             continue
         factor = (1 - fraction) if name.startswith("min_") else (1 + fraction)
         limits[name] = study.constraints[name] * factor
-        relaxed = optimum(_with(study, constraints=limits), n=21)
+        relaxed = optimum(replace(study, constraints=limits), n=21)
         gain = 1 - math.exp(relaxed[1] - value) if relaxed else 0.0
         rows.append({"what": f"constraints.{name}", "now": study.constraints[name],
                      "relaxed_to": limits[name], "unit": "", "peak_force_gain": gain})
