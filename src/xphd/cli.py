@@ -236,6 +236,81 @@ def _add_recommend(sub):
     p.set_defaults(func=cmd_recommend)
 
 
+def cmd_fit(args):
+    from .fit import FitError, fit_backing
+    from .optimize import write_json_atomic
+    from .study import DESIGN_VARIABLES, _Reader, load_study
+
+    study = load_study(args.study)
+    reader = _Reader("command line")
+    design = {}
+    for text in args.design:
+        if "=" not in text:
+            raise CommandError(f"--design {text!r}: expected NAME=VALUE")
+        name, value = (x.strip() for x in text.split("=", 1))
+        if name not in DESIGN_VARIABLES:
+            raise CommandError(f"--design {name!r}: expected one of {', '.join(DESIGN_VARIABLES)}")
+        try:
+            design[name] = reader.positive(f"--design {name}", value.strip("\"'"), name)
+        except StudyError as exc:
+            raise CommandError(str(exc).split(": ", 1)[1]) from None
+    for name in DESIGN_VARIABLES:
+        if name not in design:
+            low, high = study.box[name]
+            if low != high:
+                raise CommandError(f"--design {name}=VALUE is required (the tested layer; "
+                                   f"the study's box does not fix it)")
+            design[name] = low
+    measured = {}
+    for key, text in (("final_thickness", args.final_thickness),
+                      ("peak_force", args.peak_force)):
+        if text is not None:
+            dim = "thickness" if key == "final_thickness" else "max_peak_force"
+            try:
+                measured[key] = reader.positive(f"--{key.replace('_', '-')}", text, dim)
+            except StudyError as exc:
+                raise CommandError(str(exc).split(": ", 1)[1]) from None
+    try:
+        result = fit_backing(study, design, measured, fit=tuple(args.fit.split(",")))
+    except FitError as exc:
+        raise CommandError(str(exc)) from None
+    out = Path(args.out) if args.out else Path("results") / study.name
+    write_json_atomic(out / "fit.json", result)
+    from .plots import fit_profile_figure
+
+    figure = fit_profile_figure(out, result)
+    fitted = ", ".join(f"{k} = {v:.4g}" for k, v in result["values"].items())
+    print(f"fit for {study.name}: {fitted}"
+          + (f" (fixed: {', '.join(f'{k} = {v:g}' for k, v in result['fixed'].items())})"
+             if result["fixed"] else ""))
+    for key, m in result["measured"].items():
+        unit = m["unit"]
+        print(f"  {key}: measured {_fmt(m['value'], unit)}, model "
+              f"{_fmt(result['model'][key]['value'], unit)} "
+              f"({result['residuals'][key]:+.2e} in ln)")
+    for name in result["at_bound"]:
+        print(f"  warning: {name} sits on the edge of its range: the model cannot match the "
+              "measurement inside it")
+    print(f"wrote {out / 'fit.json'} and {out / figure}")
+    return EXIT_OK
+
+
+def _add_fit(sub):
+    p = sub.add_parser("fit", help="fit the backing's alpha_bar (and k) to a drop test",
+                       description="Find alpha_bar (and the Kozeny-Carman k) for which the "
+                                   "model reproduces a measured final thickness and/or peak "
+                                   "force of a tested layer (least squares in logarithms).")
+    p.add_argument("study", help="study file (TOML): impactor, liquid, fixed values")
+    p.add_argument("--design", action="append", default=[], metavar="NAME=VALUE",
+                   help='the tested layer, e.g. --design sigma0=0.1 --design thickness="3 mm"')
+    p.add_argument("--final-thickness", metavar="Q", help='measured, e.g. "0.9 mm"')
+    p.add_argument("--peak-force", metavar="Q", help='measured, e.g. "2.4 kN"')
+    p.add_argument("--fit", default="alpha_bar",
+                   help="what to fit: alpha_bar (default) or alpha_bar,kozeny_k")
+    p.add_argument("--out", help="output folder (default results/<name>/)")
+    p.set_defaults(func=cmd_fit)
+
+
 def cmd_figures(args):
     from .plots import paper_figures
 
@@ -264,7 +339,7 @@ def build_parser():
     return parser
 
 
-_SUBCOMMANDS = [_add_run, _add_sweep, _add_query, _add_recommend, _add_figures]
+_SUBCOMMANDS = [_add_run, _add_sweep, _add_query, _add_recommend, _add_fit, _add_figures]
 
 
 def main(argv=None):

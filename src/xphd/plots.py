@@ -109,6 +109,22 @@ def recommendation_figures(out_dir, study, params, history, rigid, spread, alpha
     return names
 
 
+def fit_profile_figure(out_dir, result):
+    """ln(model/measured) against alpha_bar around a fit; returns the file name."""
+    prof = result["profile"]
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    for key, values in prof["log_residual"].items():
+        ax.plot(prof["alpha_bar"], values, label=key)
+    ax.axhline(0.0, color="0.5", lw=0.8)
+    if "alpha_bar" in result["values"]:
+        ax.axvline(result["values"]["alpha_bar"], color="r", lw=0.8, label="fitted alpha_bar")
+    ax.set_xlabel("complex parameter of the backing alpha_bar [-]")
+    ax.set_ylabel("ln(model / measured) [-]")
+    ax.set_title("fit of the backing to the drop test")
+    ax.legend()
+    return _save(fig, Path(out_dir) / "fit_profile.png")
+
+
 # --- the paper's figures ---------------------------------------------------------------
 
 def _impact_curve(s, a, m, n=600):
