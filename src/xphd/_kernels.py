@@ -47,6 +47,7 @@ _T10_NODES, _T10_WEIGHTS = 0.5 * (1.0 + _T10_X), 0.5 * _T10_W
 _T_PANEL = 2.0
 # the closed form is used while its terms exceed |f| by at most this factor
 _CANCELLATION_LIMIT = 64.0
+_LOG3 = math.log(3.0)
 _MAX_ITER = 60
 # Halley's method converges cubically with a relative constant of order one:
 # after a relative step below 1e-6 the iterate is good to ~1e-17.
@@ -264,8 +265,9 @@ def _final_gap(s, a, c, k):
     # upper bounds on tau: the deep asymptote (R frozen at R(s) >= R(H)) and the
     # shallow one, f ~ -e^3/(3(1-s)) (1 + 3/4 e (2a + 1/(1-s)) + ...)
     tau = (1.0 / c + r_s) / k[1]
-    e1 = np.cbrt(3.0 * one_s / c)
-    e0 = e1 / np.cbrt(1.0 + 0.75 * e1 * (2.0 * a + 1.0 / one_s))
+    # (cube roots through exp/log: libm's cbrt costs several exps here)
+    e1 = math.exp((_LOG3 + k[0] - log_c) / 3.0)
+    e0 = e1 * math.exp(-math.log1p(0.75 * e1 * (2.0 * a + 1.0 / one_s)) / 3.0)
     if e0 < one_s:
         tau = min(tau, -math.log1p(-e0 / one_s))
     exact = True
@@ -396,11 +398,11 @@ def _solve_one(s, a, mass_bar):
     else:
         v = 1.0 + c * _f_fast(t, e, h, s, a, k)[0]
     q = _q(e, h, a)
-    log_force = math.log(lift_scale) + 2.0 * math.log(q) - t + math.log(v)
-    if u > 0.0:
-        force = lift_scale * q * q * v / u
-    else:
-        force = math.inf
+    force = lift_scale * q * q * v / u if u > 0.0 else math.inf
+    if 0.0 < force < math.inf:
+        log_force = math.log(force)
+    else:  # the force is past the double range: add the logarithms
+        log_force = math.log(lift_scale) + 2.0 * math.log(q) - t + math.log(v)
     return h_mf, t_mf, h, force, log_force
 
 
