@@ -267,7 +267,7 @@ def _final_gap(s, a, c, k):
     tau = (1.0 / c + r_s) / k[1]
     # (cube roots through exp/log: libm's cbrt costs several exps here)
     e1 = math.exp((_LOG3 + k[0] - log_c) / 3.0)
-    e0 = e1 * math.exp(-math.log1p(0.75 * e1 * (2.0 * a + 1.0 / one_s)) / 3.0)
+    e0 = e1 * math.exp(-math.log(1.0 + 0.75 * e1 * (2.0 * a + 1.0 / one_s)) / 3.0)
     if e0 < one_s:
         tau = min(tau, -math.log1p(-e0 / one_s))
     exact = True
