@@ -236,6 +236,14 @@ def _add_recommend(sub):
     p.set_defaults(func=cmd_recommend)
 
 
+def _quantity(reader, option, text, name):
+    """A positive command-line quantity in SI, or a CommandError naming the option."""
+    try:
+        return reader.positive(option, text, name)
+    except StudyError as exc:
+        raise CommandError(str(exc).split(": ", 1)[1]) from None
+
+
 def cmd_fit(args):
     from .fit import FitError, fit_backing
     from .optimize import write_json_atomic
@@ -250,10 +258,7 @@ def cmd_fit(args):
         name, value = (x.strip() for x in text.split("=", 1))
         if name not in DESIGN_VARIABLES:
             raise CommandError(f"--design {name!r}: expected one of {', '.join(DESIGN_VARIABLES)}")
-        try:
-            design[name] = reader.positive(f"--design {name}", value.strip("\"'"), name)
-        except StudyError as exc:
-            raise CommandError(str(exc).split(": ", 1)[1]) from None
+        design[name] = _quantity(reader, f"--design {name}", value.strip("\"'"), name)
     for name in DESIGN_VARIABLES:
         if name not in design:
             low, high = study.box[name]
@@ -266,10 +271,7 @@ def cmd_fit(args):
                       ("peak_force", args.peak_force)):
         if text is not None:
             dim = "thickness" if key == "final_thickness" else "max_peak_force"
-            try:
-                measured[key] = reader.positive(f"--{key.replace('_', '-')}", text, dim)
-            except StudyError as exc:
-                raise CommandError(str(exc).split(": ", 1)[1]) from None
+            measured[key] = _quantity(reader, f"--{key.replace('_', '-')}", text, dim)
     try:
         result = fit_backing(study, design, measured, fit=tuple(args.fit.split(",")))
     except FitError as exc:
