@@ -60,6 +60,7 @@ def postgres():
 
 
 @pytest.mark.slow
+@pytest.mark.filterwarnings("ignore:Heartbeat of storage:UserWarning")
 def test_workers_share_a_postgres_study(postgres, tmp_path):
     study = load_study(DROP)
     target = 400

@@ -352,7 +352,19 @@ def polish(study, start, *, extra_starts=()):
                        options={"ftol": 1e-14, "maxiter": 300, "eps": 1e-9})
         z = np.clip(res.x, 0.0, 1.0)
         value, cons = evaluate_z(z)
-        if np.all(cons >= -1e-12) and (best is None or value < best[1]):
+        if not np.all(cons >= 0.0) and np.all(evaluate_z(z0)[1] >= 0.0):
+            # SLSQP may end a hair outside an active constraint: step back towards the
+            # feasible start until the point is strictly feasible
+            lo, hi = 0.0, 1.0  # fractions of the way from z0 to z
+            for _ in range(60):
+                mid = 0.5 * (lo + hi)
+                if np.all(evaluate_z(z0 + mid * (z - z0))[1] >= 0.0):
+                    lo = mid
+                else:
+                    hi = mid
+            z = z0 + lo * (z - z0)
+            value, cons = evaluate_z(z)
+        if np.all(cons >= 0.0) and (best is None or value < best[1]):
             best = ({k: float(v) for k, v in unpack(z).items()}, value)
     return best
 
