@@ -50,8 +50,8 @@ _CANCELLATION_LIMIT = 64.0
 _LOG3 = math.log(3.0)
 _MAX_ITER = 60
 # Halley's method converges cubically with a relative constant of order one:
-# after a relative step below 1e-6 the iterate is good to ~1e-17.
-_FAST_TOL = 1e-6
+# after a relative step below 1e-5 the iterate is good to ~1e-15.
+_FAST_TOL = 1e-5
 _EXACT_TOL = 1e-9
 
 
