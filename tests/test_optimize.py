@@ -187,3 +187,19 @@ def test_run_finds_the_true_optimum(path, tmp_path):
     truth = true_optimum(study)
     assert abs(found / truth - 1) <= 1e-4, (found, truth)
     assert record["feasible"]
+
+
+def test_foreign_storage_is_refused_untouched(tmp_path, capsys):
+    journal = tmp_path / "optuna.journal"
+    journal.write_text("my own notes, not optuna's\n")
+    assert main(["run", str(DROP), "--out", str(tmp_path), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "not an optuna journal" in err[0]
+    assert journal.read_text() == "my own notes, not optuna's\n"
+    db = tmp_path / "other.db"
+    db.write_bytes(b"not a database")
+    assert main(["run", str(DROP), "--out", str(tmp_path / "o"), "--quiet",
+                 "--storage", f"sqlite:///{db}"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "not a usable optuna storage" in err[0]
+    assert db.read_bytes() == b"not a database"

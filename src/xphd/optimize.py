@@ -128,8 +128,25 @@ def storage_for(out_dir, url=None):
         return url
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    backend = optuna.storages.journal.JournalFileBackend(str(out_dir / "optuna.journal"))
+    path = out_dir / "optuna.journal"
+    _check_journal(path)
+    backend = optuna.storages.journal.JournalFileBackend(str(path))
     return optuna.storages.journal.JournalStorage(backend)
+
+
+def _check_journal(path):
+    """Refuse, before optuna appends to it, a journal file that is not optuna's."""
+    if not path.exists() or path.stat().st_size == 0:
+        return
+    with open(path, "rb") as fh:
+        first = fh.readline(1 << 16)
+    try:
+        record = json.loads(first)
+        ok = isinstance(record, dict) and "op_code" in record
+    except ValueError:
+        ok = False
+    if not ok:
+        raise StudyError(f"{path}: not an optuna journal; move it away or pick another --out")
 
 
 class FolderLock:
@@ -465,9 +482,22 @@ def run_study(study, *, out_dir, trials=None, storage_url=None, jobs=1, new=Fals
         return _run_locked(study, out_dir, target, batch, storage_url, jobs, new, progress)
 
 
+def open_storage_study(study, out_dir, storage_url, new=False):
+    """storage_for + open_optuna_study, with one clear line for a storage that is not
+    a reachable optuna storage (a foreign or damaged journal, a database that refuses)."""
+    where = storage_url or str(Path(out_dir) / "optuna.journal")
+    try:
+        return open_optuna_study(study, storage_for(out_dir, storage_url), new=new)
+    except StudyError:
+        raise
+    except Exception as exc:  # sqlalchemy, json and optuna errors alike
+        reason = str(exc).strip().splitlines()[0][:200] if str(exc).strip() else ""
+        raise StudyError(f"{where}: not a usable optuna storage ({type(exc).__name__}"
+                         f"{': ' + reason if reason else ''})") from None
+
+
 def _run_locked(study, out_dir, target, batch, storage_url, jobs, new, progress):
-    storage = storage_for(out_dir, storage_url)
-    opt = open_optuna_study(study, storage, new=new)
+    opt = open_storage_study(study, out_dir, storage_url, new=new)
     bar = None
     if progress:
         from tqdm.auto import tqdm
