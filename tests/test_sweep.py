@@ -108,3 +108,24 @@ def test_compression_is_configurable(tmp_path):
     with h5py.File(path) as f:
         assert f["peak_force"].compression == "gzip"
     assert open_sweep(path).attrs["compression"] == "zlib-1"
+
+
+def test_existing_targets_are_kept_or_refused(study, tmp_path, capsys):
+    from xphd.cli import main
+    from xphd.sweep import SweepFileError
+
+    path = tmp_path / "sweep.h5"
+    run_sweep(study, path, progress=False)
+    before = path.read_bytes()
+    assert run_sweep(study, path, progress=False)["up_to_date"]  # nothing recomputed
+    assert path.read_bytes() == before
+    other = parse_study(STUDY.replace("sigma0 = 5", "sigma0 = 4"), "s.toml")
+    with pytest.raises(SweepFileError, match="pass --new"):
+        run_sweep(other, path, progress=False)
+    assert path.read_bytes() == before
+    assert run_sweep(other, path, progress=False, replace=True)["points"] == 2 * 3 * 4 * 2 * 7
+    foreign = tmp_path / "mine.h5"
+    foreign.write_text("my data")
+    with pytest.raises(SweepFileError, match="not an xphd sweep; refusing"):
+        run_sweep(study, foreign, progress=False)
+    assert foreign.read_text() == "my data"

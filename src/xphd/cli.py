@@ -101,13 +101,22 @@ def cmd_sweep(args):
     from .study import load_study
     from .sweep import run_sweep
 
+    from .sweep import SweepFileError
+
     study = load_study(args.study)
     out = Path(args.out) if args.out else Path("results") / study.name / "sweep.h5"
-    if args.scheduler or args.workers:
-        info = _sweep_on_dask(study, out, args)
-    else:
-        info = run_sweep(study, out, progress=not args.quiet)
+    try:
+        if args.scheduler or args.workers:
+            info = _sweep_on_dask(study, out, args)
+        else:
+            info = run_sweep(study, out, progress=not args.quiet, replace=args.new)
+    except SweepFileError as exc:
+        raise CommandError(str(exc)) from None
     shape = " x ".join(f"{n} {d}" for d, n in info["shape"].items())
+    if info["up_to_date"]:
+        print(f"sweep {study.name}: {out} already holds this sweep ({info['points']:,} points,"
+              f" {shape}); nothing to do")
+        return EXIT_OK
     print(f"sweep {study.name}: {info['points']:,} points ({shape}) in {info['seconds']:.2f} s "
           f"({info['points'] / info['seconds']:,.0f} points/s), "
           f"{info['bytes'] / 1e6:.1f} MB{' (resumed)' if info['resumed'] else ''}")
@@ -137,7 +146,8 @@ def _sweep_on_dask(study, out, args):
                                processes=True, dashboard_address=None)
         client = Client(cluster)
     try:
-        return run_sweep(study, out, progress=not args.quiet, compute=dask_compute(client))
+        return run_sweep(study, out, progress=not args.quiet, compute=dask_compute(client),
+                         replace=args.new)
     finally:
         client.close()
         if cluster is not None:
@@ -156,6 +166,8 @@ def _add_sweep(sub):
                        help="compute blocks on a dask.distributed scheduler (tcp://host:8786)")
     where.add_argument("--workers", type=int, metavar="N",
                        help="compute blocks on a local dask cluster of N worker processes")
+    p.add_argument("--new", action="store_true",
+                   help="replace an existing sweep file of other content")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_sweep)
 

@@ -206,16 +206,44 @@ def _resumable(partial, study, axes, n_blocks):
     return f
 
 
-def run_sweep(study, out_path, *, progress=True, compute=None):
+def _check_target(out_path, study, axes, replace):
+    """True when ``out_path`` already holds this very sweep; refuse to overwrite a
+    file that is not an xphd sweep, or another sweep unless ``replace``."""
+    if not out_path.exists():
+        return False
+    try:
+        ds = open_sweep(out_path)
+    except SweepFileError:
+        raise SweepFileError(f"{out_path}: exists and is not an xphd sweep; refusing to "
+                             "overwrite it (pick another --out)") from None
+    with ds:
+        same = (ds.attrs.get("study_hash") == study.content_hash
+                and list(ds.dims) == list(axes)
+                and all(np.array_equal(ds[d].values, v) for d, v in axes.items()))
+    if same:
+        return True
+    if not replace:
+        raise SweepFileError(f"{out_path}: holds a sweep of other study content or another "
+                             "grid; pass --new to replace it")
+    return False
+
+
+def run_sweep(study, out_path, *, progress=True, compute=None, replace=False):
     """Compute the study's sweep into ``out_path`` (HDF5); returns timing info.
 
     ``compute(study, axes, [(index, block), ...])`` may replace the serial loop: it
     yields (index, variables) in any order (the file has one writer: this one).
+    An existing target holding this very sweep is kept (nothing is computed);
+    one of other content is replaced only when ``replace``.
     """
     out_path = Path(out_path)
     out_path.parent.mkdir(parents=True, exist_ok=True)
     axes = sweep_axes(study)
     shape = tuple(len(v) for v in axes.values())
+    if _check_target(out_path, study, axes, replace):
+        return {"path": str(out_path), "points": int(np.prod(shape)),
+                "shape": dict(zip(axes, shape)), "seconds": 0.0, "resumed": False,
+                "bytes": out_path.stat().st_size, "up_to_date": True}
     chunk_points = study.sweep["chunk"]
     blocks, chunks = _blocks(shape, chunk_points)
     partial = out_path.with_name(out_path.name + ".partial")
@@ -264,7 +292,7 @@ def run_sweep(study, out_path, *, progress=True, compute=None):
     seconds = time.perf_counter() - started
     return {"path": str(out_path), "points": int(np.prod(shape)), "shape": dict(
         zip(axes, shape)), "seconds": seconds, "resumed": resumed,
-        "bytes": out_path.stat().st_size}
+        "bytes": out_path.stat().st_size, "up_to_date": False}
 
 
 def open_sweep(path):
