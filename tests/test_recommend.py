@@ -83,3 +83,14 @@ def test_figures_command(tmp_path, capsys):
     pngs = sorted(p.name for p in tmp_path.glob("*.png"))
     assert pngs == ["fig5_equivalent_radius.png", "fig6_pressure.png", "fig7_lift_force.png",
                     "fig8_impact_force.png", "fig9_final_thickness.png"]
+
+
+def test_infeasible_study_says_so(tmp_path):
+    text = DROP.read_text().replace("min_final_porosity = 0.05",
+                                    'min_final_porosity = 0.05\nmax_peak_force = "1 N"')
+    path = tmp_path / "impossible.toml"
+    path.write_text(text.replace('name = "drop-test"', 'name = "impossible"'))
+    assert main(["recommend", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 0
+    rec = json.loads((tmp_path / "out" / "recommendation.json").read_text())
+    assert rec["warnings"][0].startswith("NO design in the box meets every requirement")
+    assert "constraints.max_peak_force" in rec["warnings"][0]

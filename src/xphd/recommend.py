@@ -187,6 +187,13 @@ def relaxation_gains(study, params, value, *, fraction=0.1):
 
 def warnings_for(study, params, result):
     out = []
+    cons = violations(study, result)
+    names = ["no bottoming out (final porosity >= 1 %)"] + [f"constraints.{n}"
+                                                          for n in study.constraints]
+    broken = [n for n, c in zip(names, cons) if c > 0]
+    if broken:
+        out.append("NO design in the box meets every requirement; this one comes closest "
+                   f"and breaks: {', '.join(broken)}")
     if bool(result.bottomed_out):
         out.append("the design bottoms out (final porosity below 1 %): the model no longer "
                    "describes the squeeze")
