@@ -94,3 +94,19 @@ def test_infeasible_study_says_so(tmp_path):
     rec = json.loads((tmp_path / "out" / "recommendation.json").read_text())
     assert rec["warnings"][0].startswith("NO design in the box meets every requirement")
     assert "constraints.max_peak_force" in rec["warnings"][0]
+
+
+def test_robust_design_on_an_active_constraint():
+    # helmet-pad: the optimum sits on the areal-mass limit; the min-max design must
+    # still do at least as well as the nominal one in its worst case
+    from xphd.recommend import optimum, robust_design
+
+    study = load_study(ROOT / "studies" / "helmet-pad.toml")
+    nominal, _ = optimum(study)
+    alphas, ks = _scenario_grid(study)
+    nominal_worst, _ = _worst_case(study, {k: np.float64(v) for k, v in nominal.items()},
+                                   alphas, ks)
+    robust, worst = robust_design(study, starts=[nominal])
+    assert worst <= float(np.exp(nominal_worst)) * (1 + 1e-12)
+    w, c = _worst_case(study, {k: np.float64(v) for k, v in robust.items()}, alphas, ks)
+    assert np.all(c <= 0) and float(np.exp(w)) == pytest.approx(worst, rel=1e-12)

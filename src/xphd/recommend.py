@@ -14,8 +14,8 @@ from scipy.optimize import minimize
 from . import __version__
 from ._validate import MODEL_DOMAIN
 from .design import BOTTOM_OUT_POROSITY, evaluate_design, impact_history
-from .optimize import (DESIGN_UNITS_OUT, objective, polish, run_study, violations,
-                       write_json_atomic)
+from .optimize import (DESIGN_UNITS_OUT, _from_unit, _to_unit, objective, polish,
+                       run_study, violations, write_json_atomic)
 from .study import DESIGN_VARIABLES
 
 __all__ = ["recommend", "robust_design", "tradeoff", "relaxation_gains"]
@@ -90,40 +90,60 @@ def _worst_case(study, params, alphas, ks):
     return res.log_peak_force.max(axis=-1), cons.max(axis=-1)
 
 
-def robust_design(study, n=25):
-    """The design minimising the worst-case peak force over the robustness range."""
+def robust_design(study, n=25, starts=()):
+    """The design minimising the worst-case peak force over the robustness range.
+
+    Nelder-Mead on the worst case (penalised constraints, unit box) from the best
+    grid points and from ``starts`` (e.g. the nominal optimum); returns (params, worst
+    peak force [N]) of the best candidate that meets the constraints in every
+    scenario, or None.
+    """
     alphas, ks = _scenario_grid(study)
     params = _grid(study, n)
     worst, cons = _worst_case(study, params, alphas, ks)
     worst = np.where(np.all(cons <= 0, axis=0), worst, np.inf)
-    if not np.isfinite(worst).any():
-        return None
-    i = int(np.argmin(worst))
     free = study.free_variables()
-    lo = {k: study.box[k][0] for k in free}
-    hi = {k: study.box[k][1] for k in free}
+    candidates = [{k: float(params[k][i]) for k in DESIGN_VARIABLES}
+                  for i in np.argsort(worst)[:3] if np.isfinite(worst[i])]
+    candidates += [dict(p) for p in starts]
 
     def to_params(z):
         p = {k: np.float64(study.box[k][0]) for k in DESIGN_VARIABLES}
-        for key, zi in zip(free, np.clip(z, 0, 1)):
-            p[key] = np.float64(math.exp(math.log(lo[key]) + zi * math.log(hi[key] / lo[key]))
-                                if key == "fibre_diameter" else lo[key] + zi * (hi[key] - lo[key]))
+        for key, zi in zip(free, z):
+            p[key] = np.float64(_from_unit(study, key, zi))
         return p
 
-    def penalised(z):
-        w, c = _worst_case(study, to_params(z), alphas, ks)
-        return float(w) + 1e6 * float(np.sum(np.maximum(c, 0) ** 2))
+    kw = study.scenario_kwargs()
+    aa, kk = (x.ravel() for x in np.meshgrid(alphas, ks, indexing="ij"))
 
-    z0 = [math.log(params[k][i] / lo[k]) / math.log(hi[k] / lo[k]) if k == "fibre_diameter"
-          else (params[k][i] - lo[k]) / (hi[k] - lo[k]) for k in free]
-    res = minimize(penalised, np.array(z0), method="Nelder-Mead",
-                   options={"xatol": 1e-8, "fatol": 1e-10, "maxiter": 2000})
-    best = to_params(res.x)
-    w, c = _worst_case(study, best, alphas, ks)
-    if not np.all(c <= 1e-9) or float(w) > float(worst[i]):
-        best = {k: np.float64(params[k][i]) for k in DESIGN_VARIABLES}
-        w = worst[i]
-    return {k: float(v) for k, v in best.items()}, float(math.exp(w))
+    def every_scenario(z):
+        """ln peak force and -constraint values in every scenario (SLSQP: >= 0 holds)."""
+        p = {k: np.reshape(v, (1,)) for k, v in to_params(z).items()}
+        res = evaluate_design(**p, **dict(kw, alpha_bar=aa, kozeny_k=kk))
+        return res.log_peak_force, -violations(study, res).ravel()
+
+    # epigraph form: minimise g subject to ln F_j(z) <= g in every scenario j
+    best = None
+    for cand in candidates:
+        z0 = np.array([_to_unit(study, k, cand[k]) for k in free])
+        points = [z0]
+        if free:
+            g0 = float(np.max(every_scenario(z0)[0]))
+            res = minimize(
+                lambda x: x[-1], np.append(z0, g0), method="SLSQP",
+                bounds=[(0.0, 1.0)] * len(free) + [(None, None)],
+                constraints=[{"type": "ineq", "fun": lambda x: np.concatenate(
+                    [x[-1] - every_scenario(x[:-1])[0], every_scenario(x[:-1])[1]])}],
+                options={"ftol": 1e-12, "maxiter": 200})
+            points.append(np.clip(res.x[:-1], 0.0, 1.0))
+        for z in points:
+            p = to_params(z)
+            w, c = _worst_case(study, p, alphas, ks)
+            if np.all(c <= 0) and (best is None or float(w) < best[1]):
+                best = ({k: float(v) for k, v in p.items()}, float(w))
+    if best is None:
+        return None
+    return best[0], math.exp(best[1])
 
 
 def relaxation_gains(study, params, value, *, fraction=0.1):
@@ -243,7 +263,7 @@ def recommend(study, out_dir, *, progress=True, figures=True):
     aa, kk = np.meshgrid(alphas, ks, indexing="ij")
     spread = evaluate_design(**{k: np.float64(v) for k, v in params.items()},
                              **dict(kw, alpha_bar=aa, kozeny_k=kk))
-    robust = robust_design(study)
+    robust = robust_design(study, starts=[params])
     robust_rows = None
     if robust is not None:
         rp, rworst = robust
