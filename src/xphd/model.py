@@ -140,12 +140,9 @@ def f_alpha(h_m, sigma0, alpha_bar):
 
     Parameters
     ----------
-    h_m : array_like
-        Dimensionless minimum thickness H_m in (sigma0, 1] [-].
-    sigma0 : array_like
-        Initial compactness in (0, 1) [-].
-    alpha_bar : array_like
-        Complex parameter of the plastic body, >= 0 [-].
+    h_m, sigma0, alpha_bar : array_like
+        As for :func:`lift_force`: H_m in (sigma0, 1], sigma0 in (0, 1),
+        alpha_bar >= 0 [-].
 
     Returns
     -------
