@@ -176,12 +176,11 @@ def cmd_query(args):
     from .query import QueryError, format_rows, info, open_for_query, query
 
     try:
-        ds = open_for_query(args.file)
-        with ds:
+        with open_for_query(args.file) as sweep:
             if args.info:
-                print(info(ds, args.file))
+                print(info(sweep))
                 return EXIT_OK
-            rows, units, total = query(ds, sel=args.sel, where=args.where, sort=args.sort,
+            rows, units, total = query(sweep, sel=args.sel, where=args.where, sort=args.sort,
                                        descending=args.desc, limit=args.limit)
     except QueryError as exc:
         raise CommandError(str(exc)) from None

@@ -1,27 +1,77 @@
 """Queries on stored sweeps: select, filter, sort, and print rows with units.
 
-Reads lazily: a --sel narrows the hyperslab read from disk; a --where loads
-only the variables it names; the rows finally printed are gathered point by
-point.  Values in --sel and --where may carry units ("3 mm", "2 kN").
+Reads lazily, straight through h5netcdf (xarray's own netCDF4 backend, without
+xarray's import cost): a --sel narrows the hyperslab read from disk, a --where
+loads only the variables it names over that hyperslab, and the rows finally
+printed are read point by point.  Values in --sel and --where may carry units.
+Python users get the same file as an xarray Dataset from :func:`xphd.open_sweep`.
 """
 import json
 import math
 import operator
 import re
+from pathlib import Path
 
 import numpy as np
 
-from .sweep import SWEEP_VARIABLES, SweepFileError, open_sweep
+from .sweep import SWEEP_VARIABLES, check_sweep_file
 
-__all__ = ["QueryError", "parse_where", "parse_sel", "query", "info", "format_rows"]
+__all__ = ["QueryError", "SweepFile", "open_for_query", "query", "info", "format_rows"]
 
 _OPS = {"<=": operator.le, ">=": operator.ge, "==": operator.eq, "!=": operator.ne,
         "<": operator.lt, ">": operator.gt}
 _WHERE = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)\s*(<=|>=|==|!=|<|>)\s*(.+?)\s*$")
+_ROW_READS = 256  # up to this many rows are read point by point
 
 
 class QueryError(Exception):
     """A query that cannot be answered; str() is the one-line reason."""
+
+
+class SweepFile:
+    """An open sweep file: its dimensions, coordinates (read), variables (lazy)."""
+
+    def __init__(self, path):
+        import h5netcdf
+
+        self.path = Path(path)
+        check_sweep_file(self.path, QueryError)
+        try:
+            self.file = h5netcdf.File(self.path, "r", phony_dims="sort")
+            ours = self.file.attrs.get("xphd_sweep") == 1 and set(SWEEP_VARIABLES) <= set(
+                self.file.variables)
+        except Exception as exc:
+            raise QueryError(f"{self.path}: cannot read the HDF5 file, it is truncated or "
+                             f"damaged ({type(exc).__name__})") from None
+        if not ours:
+            self.close()
+            raise QueryError(f"{self.path}: not an xphd sweep (no 'xphd_sweep' attribute or "
+                             "missing variables)")
+        try:
+            self.dims = list(self.file.variables["peak_force"].dimensions)
+            self.coords = {d: np.asarray(self.file.variables[d][:]) for d in self.dims}
+        except Exception as exc:
+            self.close()
+            raise QueryError(f"{self.path}: cannot read the HDF5 file, it is truncated or "
+                             f"damaged ({type(exc).__name__})") from None
+        self.attrs = dict(self.file.attrs)
+        self.variables = [v for v in SWEEP_VARIABLES if v in self.file.variables]
+
+    def unit(self, name):
+        return str(self.file.variables[name].attrs.get("units", "1"))
+
+    def close(self):
+        self.file.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def open_for_query(path):
+    return SweepFile(path)
 
 
 def _to_unit(text, unit, what):
@@ -33,78 +83,73 @@ def _to_unit(text, unit, what):
     from .study import _units
 
     try:
-        q = _units().Quantity(text)
-        target = "dimensionless" if unit in ("1", "") else unit.replace("ln(N)", "")
-        if not target:
+        if unit == "ln(N)":
             raise ValueError
-        return float(q.to(target).magnitude)
+        q = _units().Quantity(text)
+        return float(q.to("dimensionless" if unit in ("1", "") else unit).magnitude)
     except Exception:
         raise QueryError(f"{what}: cannot read {text!r} as a value in {unit}") from None
 
 
-def _unit_of(ds, name):
-    return ds[name].attrs.get("units", "1")
-
-
-def parse_sel(ds, text):
+def parse_sel(sf, text):
     """'DIM=VALUE' -> (dim, value in the dimension's unit)."""
     if "=" not in text:
         raise QueryError(f"--sel {text!r}: expected DIM=VALUE")
     dim, value = (x.strip() for x in text.split("=", 1))
-    if dim not in ds.dims:
+    if dim not in sf.dims:
         raise QueryError(f"--sel {text!r}: no dimension {dim!r}; the file has "
-                         f"{', '.join(ds.dims)}")
-    return dim, _to_unit(value.strip("\"'"), _unit_of(ds, dim), f"--sel {dim}")
+                         f"{', '.join(sf.dims)}")
+    return dim, _to_unit(value.strip("\"'"), sf.unit(dim), f"--sel {dim}")
 
 
-def parse_where(ds, text):
+def parse_where(sf, text):
     """'NAME OP VALUE' -> (name, op, value in the variable's unit)."""
     m = _WHERE.match(text)
     if not m:
         raise QueryError(f"--where {text!r}: expected NAME OP VALUE with OP one of "
                          "< <= > >= == !=")
     name, op, value = m.groups()
-    if name not in ds.variables or name == "xphd_blocks_done":
+    if name not in sf.dims and name not in sf.variables:
         raise QueryError(f"--where {text!r}: no variable or coordinate {name!r}; the file has "
-                         f"{', '.join(list(ds.dims) + list(ds.data_vars))}")
-    return name, _OPS[op], _to_unit(value.strip("\"'"), _unit_of(ds, name), f"--where {name}")
+                         f"{', '.join(sf.dims + sf.variables)}")
+    return name, _OPS[op], _to_unit(value.strip("\"'"), sf.unit(name), f"--where {name}")
 
 
-def _values(ds, name):
-    """``name`` broadcast over all dims, flattened (coordinates cost nothing)."""
-    da = ds[name]
-    if name in ds.dims:
-        shape = [1] * len(ds.dims)
-        axis = list(ds.dims).index(name)
-        shape[axis] = ds.sizes[name]
-        arr = np.broadcast_to(da.values.reshape(shape), tuple(ds.sizes.values()))
-        return arr.ravel()
-    return da.transpose(*ds.dims).values.ravel()
-
-
-def query(ds, *, sel=(), where=(), sort=None, descending=False, limit=20):
-    """Rows (list of dicts, SI values) and the column units, for a query on a sweep."""
-    origin = {}  # index in the file of each --sel dimension's one label
+def query(sf, *, sel=(), where=(), sort=None, descending=False, limit=20):
+    """Rows (list of dicts, SI values), the column units and the number of matches."""
+    region = {d: slice(None) for d in sf.dims}
+    origin = {}
     for text in sel:
-        dim, value = parse_sel(ds, text)
-        origin[dim] = int(ds.indexes[dim].get_indexer([value], method="nearest")[0])
-        ds = ds.isel({dim: [origin[dim]]})
-    conditions = [parse_where(ds, text) for text in where]
-    if sort is not None and sort not in ds.variables:
+        dim, value = parse_sel(sf, text)
+        i = int(np.argmin(np.abs(sf.coords[dim] - value)))
+        region[dim], origin[dim] = slice(i, i + 1), i
+    conditions = [parse_where(sf, text) for text in where]
+    if sort is not None and sort not in sf.dims and sort not in sf.variables:
         raise QueryError(f"--sort {sort!r}: no variable or coordinate {sort!r}")
     if limit is not None and limit < 0:
         raise QueryError(f"--limit {limit}: must be >= 0")
-    n = int(np.prod(list(ds.sizes.values())))
+    coords = {d: sf.coords[d][region[d]] for d in sf.dims}
+    shape = tuple(len(c) for c in coords.values())
+    n = int(np.prod(shape))
+
+    def values(name):  # flattened over the selected hyperslab
+        if name in coords:
+            axis = sf.dims.index(name)
+            view = [1] * len(shape)
+            view[axis] = shape[axis]
+            return np.broadcast_to(coords[name].reshape(view), shape).ravel()
+        return np.asarray(sf.file.variables[name][tuple(region[d] for d in sf.dims)]).ravel()
+
     if conditions:
         mask = np.ones(n, dtype=bool)
         for name, op, value in conditions:
-            mask &= op(_values(ds, name), value)
+            mask &= op(values(name), value)
         idx = np.flatnonzero(mask)
     else:
         idx = np.arange(n) if sort is not None or limit is None else np.arange(min(n, limit))
     total = len(idx) if conditions else n
     if sort is not None:
-        key = _values(ds, sort)[idx]
+        key = values(sort)[idx]
         key = -key if descending else key
         if limit is not None and limit < len(idx):
             part = np.argpartition(key, limit)[:limit]
@@ -113,43 +158,21 @@ def query(ds, *, sel=(), where=(), sort=None, descending=False, limit=20):
             idx = idx[np.argsort(key, kind="stable")]
     if limit is not None:
         idx = idx[:limit]
-    columns = list(ds.dims) + [v for v in ds.data_vars if v in SWEEP_VARIABLES]
-    rows = _gather(ds, columns, idx, origin)
-    units = {c: _unit_of(ds, c) for c in columns}
-    return rows, units, total
-
-
-def _gather(ds, columns, idx, origin):
-    """The values of ``columns`` at flat indices ``idx``: point reads straight from the
-    HDF5 datasets for a few rows (xarray's indexing costs ~1 ms a point), whole
-    variables for many."""
-    dims = list(ds.dims)
-    shape = tuple(ds.sizes[d] for d in dims)
+    columns = sf.dims + sf.variables
     multi = np.unravel_index(idx, shape) if len(idx) else [np.array([], int)] * len(shape)
     out = {}
-    source = ds.encoding.get("source")
-    direct = source is not None and len(idx) <= 256 and all(
-        ds[c].dims == tuple(dims) for c in columns if c not in ds.dims)
-    handle = None
-    if direct:
-        import h5py
-
-        handle = h5py.File(source, "r")
-    try:
-        for name in columns:
-            if name in ds.dims:
-                out[name] = ds[name].values[multi[dims.index(name)]]
-            elif handle is not None:
-                dset = handle[name]
-                offsets = [origin.get(d, 0) for d in dims]
-                out[name] = np.array([dset[tuple(int(m[i]) + o for m, o in zip(multi, offsets))]
-                                      for i in range(len(idx))])
-            else:
-                out[name] = ds[name].transpose(*dims).values.ravel()[idx]
-    finally:
-        if handle is not None:
-            handle.close()
-    return [{name: out[name][i].item() for name in columns} for i in range(len(idx))]
+    for d, m in zip(sf.dims, multi):
+        out[d] = coords[d][m]
+    for name in sf.variables:
+        if len(idx) <= _ROW_READS:  # point reads, at file indices
+            var = sf.file.variables[name]
+            offsets = [origin.get(d, 0) for d in sf.dims]
+            out[name] = np.array([var[tuple(int(mm[i]) + o for mm, o in zip(multi, offsets))]
+                                  for i in range(len(idx))])
+        else:
+            out[name] = values(name)[idx]
+    rows = [{c: out[c][i].item() for c in columns} for i in range(len(idx))]
+    return rows, {c: sf.unit(c) for c in columns}, total
 
 
 def format_rows(rows, units, fmt):
@@ -174,25 +197,20 @@ def format_rows(rows, units, fmt):
     return "\n".join("  ".join(x.rjust(w) for x, w in zip(row, widths)) for row in table)
 
 
-def info(ds, path):
+def info(sf):
     """A text summary of a sweep file: dimensions, ranges, variables, provenance."""
-    lines = [f"{path}: xphd sweep of study '{ds.attrs.get('study_name')}' "
-             f"(xphd {ds.attrs.get('xphd_version')}, created {ds.attrs.get('created')})",
-             f"  study hash {ds.attrs.get('study_hash')}, file {ds.attrs.get('study_file')}",
-             f"  {int(np.prod(list(ds.sizes.values()))):,} points, compression "
-             f"{ds.attrs.get('compression')}", "dimensions:"]
-    for d in ds.dims:
-        v = ds[d].values
+    a = sf.attrs
+    lines = [f"{sf.path}: xphd sweep of study '{a.get('study_name')}' "
+             f"(xphd {a.get('xphd_version')}, created {a.get('created')})",
+             f"  study hash {a.get('study_hash')}, file {a.get('study_file')}",
+             f"  {int(np.prod([len(c) for c in sf.coords.values()])):,} points, compression "
+             f"{a.get('compression')}", "dimensions:"]
+    for d in sf.dims:
+        v = sf.coords[d]
         lines.append(f"  {d:<16} {len(v):>6} values  {v.min():.6g} .. {v.max():.6g} "
-                     f"[{_unit_of(ds, d)}]")
+                     f"[{sf.unit(d)}]")
     lines.append("variables:")
-    for name in ds.data_vars:
-        lines.append(f"  {name:<20} [{_unit_of(ds, name)}]  {ds[name].attrs.get('long_name', '')}")
+    for name in sf.variables:
+        lines.append(f"  {name:<20} [{sf.unit(name)}]  "
+                     f"{sf.file.variables[name].attrs.get('long_name', '')}")
     return "\n".join(lines)
-
-
-def open_for_query(path):
-    try:
-        return open_sweep(path)
-    except SweepFileError as exc:
-        raise QueryError(str(exc)) from None

@@ -295,16 +295,22 @@ def run_sweep(study, out_path, *, progress=True, compute=None, replace=False):
         "bytes": out_path.stat().st_size, "up_to_date": False}
 
 
+def check_sweep_file(path, error=SweepFileError):
+    """Raise ``error`` (one line) unless ``path`` exists and is an HDF5 file."""
+    path = Path(path)
+    if not path.exists():
+        raise error(f"{path}: no such file")
+    with open(path, "rb") as fh:
+        if fh.read(8) != b"\x89HDF\r\n\x1a\n":
+            raise error(f"{path}: not an HDF5 file (an xphd sweep is HDF5/netCDF4)")
+
+
 def open_sweep(path):
     """Open an xphd sweep as an xarray Dataset (lazily); SweepFileError if it is not one."""
     import xarray as xr
 
     path = Path(path)
-    if not path.exists():
-        raise SweepFileError(f"{path}: no such file")
-    with open(path, "rb") as fh:
-        if fh.read(8) != b"\x89HDF\r\n\x1a\n":
-            raise SweepFileError(f"{path}: not an HDF5 file (an xphd sweep is HDF5/netCDF4)")
+    check_sweep_file(path)
     try:
         ds = xr.open_dataset(path, engine="h5netcdf", phony_dims="sort")
     except Exception as exc:
