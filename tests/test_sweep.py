@@ -110,8 +110,7 @@ def test_compression_is_configurable(tmp_path):
     assert open_sweep(path).attrs["compression"] == "zlib-1"
 
 
-def test_existing_targets_are_kept_or_refused(study, tmp_path, capsys):
-    from xphd.cli import main
+def test_existing_targets_are_kept_or_refused(study, tmp_path):
     from xphd.sweep import SweepFileError
 
     path = tmp_path / "sweep.h5"
