@@ -414,14 +414,6 @@ def _solve_many(s, a, mass_bar, h_final, log_gap, h_peak, force, log_force):
         )
 
 
-@njit(cache=True, error_model="numpy")
-def _solve_serial(s, a, mass_bar, h_final, log_gap, h_peak, force, log_force):
-    for i in range(s.size):
-        h_final[i], log_gap[i], h_peak[i], force[i], log_force[i] = _solve_one(
-            s[i], a[i], mass_bar[i]
-        )
-
-
 @njit(cache=True, parallel=True, error_model="numpy")
 def _f_many(h, s, a, out):
     for i in prange(h.size):

@@ -145,6 +145,14 @@ def _check_design(sigma0, thickness, fibre_diameter, mass, radius, velocity, vis
     )
 
 
+def _groups(fibre_diameter, kozeny_k, mass, velocity, viscosity, radius, thickness):
+    """D = d_f^2/(16 k) (eq. 6), M_bar = M D w0/(eta rho_i^2 h0^2) and the force scale
+    eta rho_i^2 h0 w0 / D of eq. (18) (F_S = scale * F_bar_S); unchecked SI values."""
+    d = fibre_diameter * fibre_diameter / (16.0 * kozeny_k)
+    mbar = mass * d * velocity / (viscosity * radius * radius * thickness * thickness)
+    return d, mbar, viscosity * radius * radius * thickness * velocity / d
+
+
 def permeability_d(fibre_diameter, kozeny_k):
     """Complex permeability parameter D = d_f^2 / (16 k) of eq. (6) [m^2].
 
@@ -168,10 +176,10 @@ def mass_bar(*, mass, velocity, viscosity, radius, thickness, fibre_diameter, ko
     mass [kg], velocity [m/s], viscosity [Pa s], radius [m], thickness [m],
     fibre_diameter [m], kozeny_k [-] : array_like
     """
-    d = permeability_d(fibre_diameter, kozeny_k)
-    return (np.asarray(mass, float) * d * np.asarray(velocity, float)
-            / (np.asarray(viscosity, float) * np.asarray(radius, float) ** 2
-               * np.asarray(thickness, float) ** 2))
+    permeability_d(fibre_diameter, kozeny_k)  # checks both
+    args = (np.asarray(x, float) for x in (fibre_diameter, kozeny_k, mass, velocity,
+                                           viscosity, radius, thickness))
+    return _groups(*args)[1]
 
 
 def evaluate_design(*, sigma0, thickness, fibre_diameter, mass, radius, velocity,
@@ -216,10 +224,8 @@ def evaluate_design(*, sigma0, thickness, fibre_diameter, mass, radius, velocity
                          viscosity, kozeny_k, alpha_bar, fibre_density, liquid_density,
                          check_scalar if scalar else check_range)
     s, h0, df, m, r, w0, eta, k, a, rho_f, rho_l = (np.asarray(x, float) for x in args)
-    d = df * df / (16.0 * k)
-    mbar = m * d * w0 / (eta * r * r * h0 * h0)
+    d, mbar, force_scale = _groups(df, k, m, w0, eta, r, h0)
     sol = solve_impact(s, a, mbar)
-    force_scale = eta * r * r * h0 * w0 / d  # F_S = force_scale * F_bar_S, eq. (18)
     with np.errstate(over="ignore"):
         log_force = np.log(force_scale) + sol.log_force_peak
         force = np.where(np.isfinite(sol.force_peak), force_scale * sol.force_peak,
@@ -326,12 +332,10 @@ def impact_history(*, sigma0, thickness, fibre_diameter, mass, radius, velocity,
     points = int(points)
     if points < 10:
         raise ValueError(f"points = {points} is outside the allowed range [10, inf)")
-    d = df * df / (16.0 * k)
-    mbar = m * d * w0 / (eta * r * r * h0 * h0)
+    d, mbar, force_scale = _groups(df, k, m, w0, eta, r, h0)
     c_lift = math.pi * s * s / (2.0 * (1.0 - s) ** 2)
     c = c_lift / mbar
     h_mf, t_mf, h_p, _, log_f_p = _kernels._solve_one(s, a, mbar)
-    force_scale = eta * r * r * h0 * w0 / d
     t_top = math.log1p(-s)
     t_peak = math.log(h_p - s) if h_p > s else t_mf + 1.0
 
