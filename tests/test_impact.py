@@ -2,12 +2,14 @@
 import math
 
 import mpmath as mp
+import numba
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import xphd
+from xphd import _kernels
 from mp_reference import reference
 
 FIELDS = ("h_final", "log_gap_final", "h_peak", "force_peak", "log_force_peak")
@@ -68,6 +70,62 @@ def test_against_mpmath_many(many_reference_cases):
     worst = _worst(many_reference_cases)
     for name, (err, case) in worst.items():
         assert err < 1e-12, (name, err, case)
+
+
+# Points where the peak residual has an extremum between the root and the top:
+# an earlier kernel settled on that extremum and reported a peak force 2.8x too
+# low (found by the dense-grid check below on 1e6 benchmark points).
+NON_MONOTONE_PEAK = [
+    (0.028444338531357374, 3.715564814661496, 0.012686296739845355),
+    (0.12770134552685355, 9.995811917442529, 1.490277388601958),
+    (0.035270726313933215, 9.296770872579405, 0.06390918020878947),
+    (0.027953181546390003, 6.563880825638534, 0.02392696656924937),
+    (0.027658712197666028, 3.7348064942214743, 0.012014439905385671),
+    (0.04576930881588033, 5.590048388236894, 0.05685649886755831),
+]
+
+
+def test_non_monotone_peak_residual():
+    worst = _worst(NON_MONOTONE_PEAK)
+    for name, (err, case) in worst.items():
+        assert err < 1e-12, (name, err, case)
+
+
+@numba.njit(parallel=True)
+def _grid_log_force_max(s, a, m, t_mf, samples):
+    """Largest ln F_S per point on a grid over (H_mf, 1), alternately uniform in t and e."""
+    out = np.empty(s.size)
+    for i in numba.prange(s.size):
+        one_s = 1.0 - s[i]
+        c = math.pi * s[i] ** 2 / (2.0 * m[i] * one_s**2)
+        top = math.log(one_s)
+        best = -math.inf
+        for j in range(1, samples):
+            if j % 2 == 0:
+                t = t_mf[i] + (top - t_mf[i]) * j / samples
+            else:
+                t = math.log(one_s - (one_s - math.exp(t_mf[i])) * j / samples)
+            v = 1.0 + c * _kernels._f_at_t(t, s[i], a[i])
+            if v > 0.0:
+                h = s[i] + math.exp(t)
+                q = (1.0 - h) * (1.0 + a[i] * (1.0 - h) / h)
+                best = max(best, math.log(c * m[i] * q * q * v) - t)
+        out[i] = best
+    return out
+
+
+@pytest.mark.slow
+def test_peak_is_the_global_maximum():
+    # the regime of NON_MONOTONE_PEAK (the old kernel failed there on 1e-4 of the
+    # points), sampled densely: no grid point may beat the reported peak
+    rng = np.random.default_rng(11)
+    n = 40_000
+    s = np.exp(rng.uniform(np.log(0.02), np.log(0.05), n))
+    a = rng.uniform(3.0, 10.0, n)
+    m = 10.0 ** rng.uniform(-2.0, -1.1, n)
+    sol = xphd.solve_impact(s, a, m)
+    excess = _grid_log_force_max(s, a, m, sol.log_gap_final, 600) - sol.log_force_peak
+    assert excess.max() < 1e-12, (excess.argmax(), excess.max())
 
 
 def test_scalar_and_array_paths_agree(reference_cases):

@@ -4,20 +4,23 @@ fastmath stays off and division follows numpy's rules (error_model="numpy"), so
 NaN and inf propagate instead of raising inside parallel loops.
 
 Notation (MODEL.md): s = sigma0, a = alpha_bar, H = H_m, u = H - s (the gap),
-t = ln u, e = 1 - H (the stroke done), q(H) = rho_bar(H) (1 - H).
+t = ln u, e = 1 - H (the stroke done), tau = ln(1 - s) - t, q(H) = rho_bar (1 - H).
 
-Every kernel carries the state of a point as (t, u, e, H) and fills in the
-members from whichever of t or e is the well-conditioned one: near full
-compaction (u -> 0) only t resolves the gap; near the undeformed layer
-(e -> 0) only e resolves the stroke.  The function f (18a) is evaluated
+The layer splits at the switch e = 0.2 (1 - s).  Above it (the e region) e
+resolves the state and f (18a) comes from Gauss-Legendre quadrature of its
+integrand in e: the closed form cancels there (trap 2 of MODEL.md), and the
+quadrature needs no transcendental function, so Halley steps in e cost a few
+divisions.  Below it (the t region) t resolves the gap and f comes from the
+closed form split at the pole, f = q(s)^2 ln(u/(1 - s)) + R(H), exact down to
+gaps far below the double range, or from Gauss-Legendre quadrature in t where
+that closed form cancels (large alpha_bar/sigma0 and H >> sigma0).
 
-* by Gauss-Legendre quadrature of its integrand in e when e <= 0.2 (1 - s):
-  the closed form cancels there (trap 2 of MODEL.md), the quadrature does not;
-* by the closed form split at the pole, f = q(s)^2 ln(u/(1 - s)) + R(H),
-  otherwise: R is smooth, so f stays exact down to gaps far below the double
-  range (t stays finite);
-* by Gauss-Legendre quadrature in t where that closed form cancels (large
-  alpha_bar/sigma0 and H >> sigma0: its pole term is (H/sigma0)^2 times f).
+One evaluation of f at the switch tells in which region the root of
+v = w/w0 (H_mf) and the force peak lie, so each is solved in one variable with
+a fixed bracket.  The peak residual P is not monotone everywhere (it can have
+an extremum between the root and the top): a Halley step that points uphill
+or comes from a point where the quadratic model is untrustworthy is replaced
+by bisection, so the iteration cannot settle on an extremum of P.
 """
 import math
 
@@ -85,32 +88,46 @@ def _f_quadrature_e(e, s, a):
     return -e * total
 
 
+# the positive halves of the symmetric rules: u = exp(mid +- half y) needs
+# one exp per node pair, and panels of equal width step the midpoint by exp(width)
+_T6_Y, _T6_V = _T6_X[3:], _T6_W[3:]
+_T8_Y, _T8_V = _T8_X[4:], _T8_W[4:]
+_T10_Y, _T10_V = _T10_X[5:], _T10_W[5:]
+
+
 @njit(cache=True, error_model="numpy")
-def _t_panel(start, width, s, a, nodes, weights):
-    one_s = 1.0 - s
-    total = 0.0
-    for i in range(nodes.size):
-        u = math.exp(start + width * nodes[i])
-        e = one_s - u
-        q = _q(e, s + u, a)
-        total += weights[i] * q * q
-    return width * total
+def _q2_at_gap(u, s, a):
+    e = (1.0 - s) - u
+    q = _q(e, s + u, a)
+    return q * q
 
 
 @njit(cache=True, error_model="numpy")
 def _f_quadrature_t(t, s, a):
     """f = -int_t^ln(1-s) q(s + exp(tau))^2 d tau (18a in the gap's logarithm)."""
     length = math.log1p(-s) - t
+    panels = 1
     if length <= 0.5:
-        return -_t_panel(t, length, s, a, _T6_NODES, _T6_WEIGHTS)
-    if length <= 1.0:
-        return -_t_panel(t, length, s, a, _T8_NODES, _T8_WEIGHTS)
-    panels = int(math.ceil(length / _T_PANEL))
-    width = length / panels
+        ys, ws = _T6_Y, _T6_V
+    elif length <= 1.0:
+        ys, ws = _T8_Y, _T8_V
+    else:
+        ys, ws = _T10_Y, _T10_V
+        panels = int(math.ceil(length / _T_PANEL))
+    half = 0.5 * length / panels
+    mid0 = math.exp(t + half)
+    stride = math.exp(2.0 * half)
     total = 0.0
-    for k in range(panels):
-        total += _t_panel(t + k * width, width, s, a, _T10_NODES, _T10_WEIGHTS)
-    return -total
+    for i in range(ys.size):
+        up = math.exp(half * ys[i])
+        down = 1.0 / up
+        mid = mid0
+        pair = 0.0
+        for _ in range(panels):
+            pair += _q2_at_gap(mid * up, s, a) + _q2_at_gap(mid * down, s, a)
+            mid *= stride
+        total += ws[i] * pair
+    return -half * total
 
 
 @njit(cache=True, error_model="numpy")
@@ -174,17 +191,6 @@ def _from_t(t, s):
 
 
 @njit(cache=True, error_model="numpy")
-def _from_e(e, s):
-    u = (1.0 - s) - e
-    return math.log(u), u, e, 1.0 - e
-
-
-@njit(cache=True, error_model="numpy")
-def _in_e_mode(e, s):
-    return e <= _QUADRATURE_LIMIT * (1.0 - s)
-
-
-@njit(cache=True, error_model="numpy")
 def _f_at_h(h, s, a):
     """f at a given H (public f_alpha): u and e straight from H, no rounding trap."""
     u = h - s
@@ -195,50 +201,6 @@ def _f_at_h(h, s, a):
 
 
 @njit(cache=True, error_model="numpy")
-def _state_from_e(e, s):
-    """State for a stroke e, carried by e where e resolves it, else by t."""
-    if _in_e_mode(e, s):
-        return _from_e(e, s)
-    return _from_t(math.log((1.0 - s) - e), s)
-
-
-@njit(cache=True, error_model="numpy")
-def _halley_step(t, u, e, h, r, r_t, r_tt, s, lo_t, hi_t):
-    """One Halley step on a residual r with t-derivatives r_t, r_tt, in e or t by
-    the state's mode (Newton's step where Halley's denominator degenerates).
-
-    The new point is clamped into [lo_t, hi_t] (t).  Returns the new state, the
-    size of the step before clamping (relative to e in e mode, absolute in t
-    mode; callers scale it) and whether its target fell outside.
-    """
-    if _in_e_mode(e, s):
-        r_e = -r_t / u  # dt/de = -1/u, du/de = -1
-        r_ee = (r_tt - r_t) / (u * u)
-        den = r_e * r_e - 0.5 * r * r_ee
-        delta = -r * r_e / den if den > 0.25 * r_e * r_e else -r / r_e
-        e_hi = (1.0 - s) - math.exp(lo_t)  # lo_t is the deep end: the largest stroke
-        e_lo = (1.0 - s) - math.exp(hi_t)
-        target = e + delta
-        clamped = not (e_lo <= target <= e_hi)
-        step = abs(delta) / e
-        t, u, e, h = _state_from_e(min(max(target, e_lo), e_hi), s)
-    else:
-        den = r_t * r_t - 0.5 * r * r_tt
-        delta = -r * r_t / den if den > 0.25 * r_t * r_t else -r / r_t
-        target = t + delta
-        clamped = not (lo_t <= target <= hi_t)
-        step = abs(delta)
-        t, u, e, h = _from_t(min(max(target, lo_t), hi_t), s)
-    return t, u, e, h, step, clamped
-
-
-@njit(cache=True, error_model="numpy")
-def _scaled(step, e, s, scale):
-    """A step from _halley_step made relative: e-mode steps already are."""
-    return step if _in_e_mode(e, s) else step / scale
-
-
-@njit(cache=True, error_model="numpy")
 def _from_tau(tau, s, log_one_s):
     """State at tau = ln(1 - s) - t = -ln(1 - e/(1 - s)) > 0: u and e both exact."""
     one_s = 1.0 - s
@@ -246,46 +208,6 @@ def _from_tau(tau, s, log_one_s):
     u = one_s * x
     e = one_s * (1.0 - x) if x < 0.5 else -one_s * math.expm1(-tau)
     return log_one_s - tau, u, e, s + u if u < e else 1.0 - e
-
-
-@njit(cache=True, error_model="numpy")
-def _final_gap(s, a, c, k):
-    """Root of v = 1 + c f = 0 (H_mf).  Returns the state (t, u, e, H).
-
-    Solved as L(z) = ln(-f) = ln(1/c) in z = ln(tau), tau = ln(1 - s) - t:
-    L is linear in z with slope 3 near the undeformed layer (f ~ -e^3) and
-    slope 1 deep down (f ~ q(s)^2 (t - ln(1 - s))), smooth in between, so
-    Halley's method converges in a few steps from either asymptote.  Iterates
-    use the fast f; when it differs from the exact f, steps with the exact f
-    (usually one) polish the root.
-    """
-    one_s = 1.0 - s
-    log_c = math.log(c)
-    r_s = _f_closed(math.log(one_s), one_s, s, k)  # = R(s): the pole term vanishes
-    # upper bounds on tau: the deep asymptote (R frozen at R(s) >= R(H)) and the
-    # shallow one, f ~ -e^3/(3(1-s)) (1 + 3/4 e (2a + 1/(1-s)) + ...)
-    tau = (1.0 / c + r_s) / k[1]
-    # (cube roots through exp/log: libm's cbrt costs several exps here)
-    e1 = math.exp((_LOG3 + k[0] - log_c) / 3.0)
-    e0 = e1 * math.exp(-math.log(1.0 + 0.75 * e1 * (2.0 * a + 1.0 / one_s)) / 3.0)
-    if e0 < one_s:
-        tau = min(tau, -math.log1p(-e0 / one_s))
-    exact = True
-    for _ in range(_MAX_ITER):
-        t, u, e, h = _from_tau(tau, s, k[0])
-        f, exact = _f_fast(t, e, h, s, a, k)
-        dz = _halley_dz(tau, f, e, h, u, a, log_c)
-        tau = _times_exp(tau, dz)
-        if abs(dz) <= _FAST_TOL:
-            break
-    if not exact:
-        for _ in range(3):
-            t, u, e, h = _from_tau(tau, s, k[0])
-            dz = _halley_dz(tau, _f(t, e, h, s, a, k), e, h, u, a, log_c)
-            tau = _times_exp(tau, dz)
-            if abs(dz) <= _EXACT_TOL:
-                break
-    return _from_tau(tau, s, k[0])
 
 
 @njit(cache=True, error_model="numpy")
@@ -337,6 +259,159 @@ def _peak_residual(t, u, e, h, v, s, a, c):
     return p, dp, d2p
 
 
+
+
+_LOG_SWITCH = math.log1p(-_QUADRATURE_LIMIT)  # t at the e/t switch, minus ln(1 - s)
+_SHALLOW_PEAK = 0.7368062997280773  # (2/5)^(1/3): e_peak/e_mf as e_mf -> 0
+
+
+@njit(cache=True, error_model="numpy")
+def _q_derivatives(e, h, a):
+    """q, dq/dH, d2q/dH2 at a state."""
+    inv_h = 1.0 / h
+    a_h2 = a * inv_h * inv_h
+    return e * (1.0 + a * e * inv_h), -a_h2 - (1.0 - a), 2.0 * a_h2 * inv_h
+
+
+@njit(cache=True, error_model="numpy")
+def _halley_delta(r, d1, d2):
+    """Halley's step for r + d1 x + d2 x^2 / 2 = 0 (Newton's where it degenerates)."""
+    den = d1 * d1 - 0.5 * r * d2
+    return -r * d1 / den if den > 0.25 * d1 * d1 else -r / d1
+
+
+@njit(cache=True, error_model="numpy")
+def _root_e(s, a, c, e, lo, hi):
+    """H_mf in the e region (e <= 0.2 (1 - s)): Halley in e on v = 1 + c f, f by
+    quadrature in e.  No transcendental function per step.  Returns e_mf."""
+    one_s = 1.0 - s
+    for _ in range(_MAX_ITER):
+        u = one_s - e
+        h = 1.0 - e
+        r = 1.0 + c * _f_quadrature_e(e, s, a)
+        q, dq, _ = _q_derivatives(e, h, a)
+        v1 = c * q * q  # dv/dt
+        v2 = 2.0 * v1 * dq * u / q if q > 0.0 else 0.0  # d2v/dt2
+        iu = 1.0 / u
+        d1 = -v1 * iu  # dv/de (dt/de = -1/u)
+        d2 = (v2 - v1) * iu * iu
+        if r < 0.0:
+            hi = e
+        else:
+            lo = e
+        delta = _halley_delta(r, d1, d2)
+        if (delta > 0.0) != (r > 0.0):  # uphill: v is not monotone in reach
+            e = 0.5 * (lo + hi)
+            continue
+        target = e + delta
+        if abs(delta) <= _FAST_TOL * e:
+            return min(max(target, lo), hi)
+        e = target if lo < target < hi else 0.5 * (lo + hi)
+    return e
+
+
+@njit(cache=True, error_model="numpy")
+def _root_t(s, a, c, k, tau, lo, hi):
+    """H_mf in the t region: Halley in z = ln(tau), tau = ln(1 - s) - t, on
+    L = ln(-f) + ln c (linear in z at both asymptotes).  Returns tau_mf."""
+    one_s = 1.0 - s
+    log_c = math.log(c)
+    exact = True
+    for _ in range(_MAX_ITER):
+        t, u, e, h = _from_tau(tau, s, k[0])
+        f, exact = _f_fast(t, e, h, s, a, k)
+        dz = _halley_dz(tau, f, e, h, u, a, log_c)
+        tau = _times_exp(tau, dz)
+        if abs(dz) <= _FAST_TOL:
+            break
+    if not exact:
+        for _ in range(3):
+            t, u, e, h = _from_tau(tau, s, k[0])
+            dz = _halley_dz(tau, _f(t, e, h, s, a, k), e, h, u, a, log_c)
+            tau = _times_exp(tau, dz)
+            if abs(dz) <= _FAST_TOL:
+                break
+    return tau
+
+
+@njit(cache=True, error_model="numpy")
+def _peak_e(s, a, c, e, lo, hi):
+    """Peak in the e region: Halley in e on P (see _peak_residual).  Returns e, v."""
+    one_s = 1.0 - s
+    v = 1.0
+    for _ in range(_MAX_ITER):
+        u = one_s - e
+        h = 1.0 - e
+        v = 1.0 + c * _f_quadrature_e(e, s, a)
+        p, dp, d2p = _peak_residual(0.0, u, e, h, v, s, a, c)
+        iu = 1.0 / u
+        d1 = -dp * iu
+        d2 = (d2p - dp) * iu * iu
+        if p < 0.0:
+            hi = e
+        else:
+            lo = e
+        delta = _halley_delta(p, d1, d2)
+        if (delta > 0.0) != (p > 0.0) or abs(p * d2) > d1 * d1:
+            # uphill, or near an extremum of P (P is not monotone): bisect
+            e = 0.5 * (lo + hi)
+            continue
+        target = e + delta
+        if abs(delta) <= _FAST_TOL * e:
+            target = min(max(target, lo), hi)
+            q, dq, _ = _q_derivatives(e, h, a)
+            v1 = c * q * q
+            v2 = 2.0 * v1 * dq * u / q if q > 0.0 else 0.0
+            step = target - e
+            return target, v + (-v1 * iu) * step + 0.5 * (v2 - v1) * iu * iu * step * step
+        e = target if lo < target < hi else 0.5 * (lo + hi)
+    return e, v
+
+
+@njit(cache=True, error_model="numpy")
+def _peak_t(s, a, c, k, t, lo, hi, t_mf):
+    """Peak in the t region: Halley in t on P, fast f, then exact steps."""
+    floor = 4.0 * 2.2e-16 * abs(t_mf)
+    exact = True
+    v = 1.0
+    for _ in range(_MAX_ITER):
+        t, u, e, h = _from_t(t, s)
+        f, exact = _f_fast(t, e, h, s, a, k)
+        v = 1.0 + c * f
+        p, dp, d2p = _peak_residual(t, u, e, h, v, s, a, c)
+        if p < 0.0:
+            lo = t
+        else:
+            hi = t
+        delta = _halley_delta(p, dp, d2p)
+        if (delta > 0.0) != (p < 0.0) or abs(p * d2p) > dp * dp:
+            # uphill, or near an extremum of P (P is not monotone): bisect
+            t = 0.5 * (lo + hi)
+            continue
+        target = t + delta
+        scale = max(1.0, abs(t - t_mf))
+        if abs(delta) <= _FAST_TOL * scale or abs(delta) <= floor:
+            q = _q(e, h, a)
+            t_new = min(max(target, lo), hi)
+            if exact:
+                step = t_new - t
+                return t_new, v + c * q * (q + u * _dq(h, a) * step) * step
+            t = t_new
+            break
+        t = target if lo < target < hi else 0.5 * (lo + hi)
+    for _ in range(3):
+        t, u, e, h = _from_t(t, s)
+        v = 1.0 + c * _f(t, e, h, s, a, k)
+        p, dp, d2p = _peak_residual(t, u, e, h, v, s, a, c)
+        delta = _halley_delta(p, dp, d2p)
+        q = _q(e, h, a)
+        v += c * q * (q + u * _dq(h, a) * delta) * delta
+        t += delta
+        if abs(delta) <= _FAST_TOL * max(1.0, abs(t - t_mf)) or abs(delta) <= floor:
+            break
+    return t, v
+
+
 @njit(cache=True, error_model="numpy")
 def _solve_one(s, a, mass_bar):
     """H_mf, ln(H_mf - s), H_m at peak, peak F_S, ln(peak F_S) for one point."""
@@ -344,66 +419,64 @@ def _solve_one(s, a, mass_bar):
     lift_scale = math.pi * s * s / (2.0 * one_s * one_s)  # C of (14)
     c = lift_scale / mass_bar
     k = _constants(s, a)
-    t_mf, u_mf, e_mf, h_mf = _final_gap(s, a, c, k)
-
-    # P < 0 on the deep side of the peak, > 0 towards the top: keep a bracket
-    lo_t, hi_t = t_mf, math.log(one_s)
-    # deep guess: t_mf + 1 (u = e u_mf); shallow guess: e_p = (2/5)^(1/3) e_mf
-    e_guess = 0.7368062997280773 * e_mf
-    t_guess = math.log(one_s - e_guess)
-    if t_mf + 1.0 < t_guess:
-        t, u, e, h = _from_t(t_mf + 1.0, s)
+    log_one_s = k[0]
+    # the e/t switch decides where the root and the peak lie
+    e_sw = _QUADRATURE_LIMIT * one_s
+    f_sw = _f_quadrature_e(e_sw, s, a)
+    v_sw = 1.0 + c * f_sw
+    if v_sw <= 0.0:
+        # shallow: f ~ -e^3 (A + B e), A = 1/(3(1-s)), B from f at the switch
+        A = 1.0 / (3.0 * one_s)
+        B = (-f_sw / (e_sw * e_sw * e_sw) - A) / e_sw
+        e0 = math.exp((math.log(3.0 * one_s) - math.log(c)) / 3.0)
+        e0 = min(e0, e_sw)
+        g = c * e0 * e0 * e0 * (A + B * e0) - 1.0
+        gp = c * e0 * e0 * (3.0 * A + 4.0 * B * e0)
+        e0 = min(max(e0 - g / gp, 0.5 * e0), e_sw)
+        e_mf = _root_e(s, a, c, e0, 0.0, e_sw)
+        u_mf = one_s - e_mf
+        t_mf = math.log(u_mf)
+        h_mf = 1.0 - e_mf
+        e_p, v_p = _peak_e(s, a, c, _SHALLOW_PEAK * e_mf, 0.0, e_mf)
+        u_p = one_s - e_p
+        t_p = math.log(u_p)
+        h_p = 1.0 - e_p
     else:
-        t, u, e, h = _state_from_e(e_guess, s)
-    # the peak needs t - t_mf resolved, not t: scale steps by that distance
-    # (floored at the resolution of t itself for gaps far below 1e-300)
-    floor = 4.0 * 2.2e-16 * abs(t_mf)
-    exact = True
-    v = 1.0
-    for _ in range(_MAX_ITER):
-        f, exact = _f_fast(t, e, h, s, a, k)
-        v = 1.0 + c * f
-        p, dp, d2p = _peak_residual(t, u, e, h, v, s, a, c)
-        if p < 0.0:
-            lo_t = t
+        r_s = _f_closed(log_one_s, one_s, s, k)  # = R(s): the pole term vanishes
+        tau_sw = -_LOG_SWITCH
+        tau = (1.0 / c + r_s) / k[1]
+        e1 = math.exp((_LOG3 + k[0] - math.log(c)) / 3.0)
+        e0 = e1 * math.exp(-math.log(1.0 + 0.75 * e1 * (2.0 * a + 1.0 / one_s)) / 3.0)
+        if e0 < one_s:
+            tau = min(tau, -math.log1p(-e0 / one_s))
+        tau = max(tau, tau_sw)
+        tau = _root_t(s, a, c, k, tau, tau_sw, math.inf)
+        t_mf, u_mf, e_mf, h_mf = _from_tau(tau, s, log_one_s)
+        # the peak: P < 0 on the deep side
+        t_sw = log_one_s + _LOG_SWITCH
+        u_sw = one_s - e_sw
+        p_sw = _peak_residual(t_sw, u_sw, e_sw, 1.0 - e_sw, v_sw, s, a, c)[0]
+        if p_sw < 0.0:
+            e_p, v_p = _peak_e(s, a, c, min(_SHALLOW_PEAK * e_mf, 0.9 * e_sw), 0.0, e_sw)
+            u_p = one_s - e_p
+            t_p = math.log(u_p)
+            h_p = 1.0 - e_p
         else:
-            hi_t = t
-        t_old, e_old = t, e
-        t, u, e, h, step, clamped = _halley_step(t, u, e, h, p, dp, d2p, s, lo_t, hi_t)
-        converged = _scaled(step, e_old, s, max(1.0, abs(t - t_mf))) <= _FAST_TOL
-        if clamped and converged:  # the target is the current point, up to rounding
-            t, u, e, h = _from_t(t_old, s) if not _in_e_mode(e_old, s) \
-                else _state_from_e(e_old, s)
-            break
-        if clamped:  # Newton left the bracket: bisect instead
-            if _in_e_mode(e_old, s):
-                e_lo, e_hi = (1.0 - s) - math.exp(hi_t), (1.0 - s) - math.exp(lo_t)
-                t, u, e, h = _state_from_e(0.5 * (e_lo + e_hi), s)
-            else:
-                t, u, e, h = _from_t(0.5 * (lo_t + hi_t), s)
-        elif converged or abs(t - t_old) <= floor:
-            break
-    if not exact:
-        # the bracket came from the fast f: reopen it for the exact one
-        lo_t, hi_t = t_mf, math.log(one_s)
-        for _ in range(3):
-            v = 1.0 + c * _f(t, e, h, s, a, k)
-            p, dp, d2p = _peak_residual(t, u, e, h, v, s, a, c)
-            t_old, e_old, q_old = t, e, _q(e, h, a)
-            t, u, e, h, step, _ = _halley_step(t, u, e, h, p, dp, d2p, s, lo_t, hi_t)
-            v += c * q_old * q_old * (t - t_old)  # v at the new point, dv/dt = c q^2
-            scale = max(1.0, abs(t - t_mf))
-            if _scaled(step, e_old, s, scale) <= _EXACT_TOL or abs(t - t_old) <= floor:
-                break
-    else:
-        v = 1.0 + c * _f_fast(t, e, h, s, a, k)[0]
-    q = _q(e, h, a)
-    force = lift_scale * q * q * v / u if u > 0.0 else math.inf
+            e_guess = _SHALLOW_PEAK * e_mf
+            t_guess = math.log(one_s - e_guess)
+            t0 = min(t_mf + 1.0, t_guess)
+            t0 = min(max(t0, t_mf), t_sw)
+            t_p, v_p = _peak_t(s, a, c, k, t0, t_mf, t_sw, t_mf)
+            u_p = math.exp(t_p)
+            e_p = one_s - u_p
+            h_p = s + u_p
+    q = _q(e_p, h_p, a)
+    force = lift_scale * q * q * v_p / u_p if u_p > 0.0 else math.inf
     if 0.0 < force < math.inf:
         log_force = math.log(force)
     else:  # the force is past the double range: add the logarithms
-        log_force = math.log(lift_scale) + 2.0 * math.log(q) - t + math.log(v)
-    return h_mf, t_mf, h, force, log_force
+        log_force = math.log(lift_scale) + 2.0 * math.log(q) - t_p + math.log(v_p)
+    return h_mf, t_mf, h_p, force, log_force
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
