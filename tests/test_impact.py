@@ -83,12 +83,30 @@ NON_MONOTONE_PEAK = [
     (0.027658712197666028, 3.7348064942214743, 0.012014439905385671),
     (0.04576930881588033, 5.590048388236894, 0.05685649886755831),
 ]
+# Deep points: s ~ 0.93 with large alpha_bar, where the closed form's R(H) cancels
+# (R(sigma0) now by quadrature: errors were 5e-13..1e-12), and gaps of 1e-312,
+# subnormal, where the finite peak force lost 2.7e-12 to the division by u.
+DEEP_PEAK = [
+    (0.9270536, 7.44, 112.0),
+    (0.9404822255811124, 3.5840634775187286, 33.83638923058797),
+    (0.9474197380302342, 9.5468061325511, 284.82601667506583),
+    (0.06916649719597813, 0.006069653098551564, 6.310375610306265),
+    (0.5713290522010256, 0.2473648102370074, 515.1945424115054),
+]
 
 
-def test_non_monotone_peak_residual():
-    worst = _worst(NON_MONOTONE_PEAK)
-    for name, (err, case) in worst.items():
-        assert err < 1e-12, (name, err, case)
+@pytest.mark.parametrize("cases", [NON_MONOTONE_PEAK, DEEP_PEAK], ids=["non-monotone", "deep"])
+def test_hard_cases(cases):
+    s, a, m = (np.array(x) for x in zip(*cases))
+    sol = xphd.solve_impact(s, a, m)
+    for i, case in enumerate(cases):
+        ref = reference(*case)
+        for name in FIELDS:
+            err = _rel_error(name, float(getattr(sol, name)[i]), ref[name])
+            # F ~ 1/u = exp(-t): a double t carries |t| ulps of relative error
+            limit = max(1e-13, 4 * abs(float(ref["log_gap_final"])) * 2.2e-16) \
+                if name == "force_peak" else 1e-13
+            assert err < limit, (name, err, case)
 
 
 @numba.njit(parallel=True)

@@ -51,6 +51,7 @@ _T_PANEL = 2.0
 # the closed form is used while its terms exceed |f| by at most this factor
 _CANCELLATION_LIMIT = 64.0
 _LOG3 = math.log(3.0)
+_LOG_2_600 = 600.0 * math.log(2.0)
 _MAX_ITER = 60
 # Halley's method converges cubically with a relative constant of order one:
 # after a relative step below 1e-5 the iterate is good to ~1e-15.
@@ -130,26 +131,69 @@ def _f_quadrature_t(t, s, a):
     return -half * total
 
 
+# Gauss-Legendre rule for R(sigma0) where its closed form cancels (sigma0 >~ 0.45
+# with alpha_bar >~ 2): the integrand's only pole (H = 0) then lies on a
+# Bernstein ellipse of parameter >= 5 around [sigma0, 1], so 12 nodes leave < 1e-17.
+_GL12_X, _GL12_W = np.polynomial.legendre.leggauss(12)
+_GL12_NODES, _GL12_WEIGHTS = 0.5 * (1.0 + _GL12_X), 0.5 * _GL12_W
+_R_S_CANCELLATION_LIMIT = 4.0
+
+
+@njit(cache=True, error_model="numpy")
+def _pole_free_part_at_sigma0(s, a, q_s, k1, k0, g2half, a2_s):
+    """R(s) = int_s^1 [q(s)^2 - q^2]/(h - s) dh > 0, to a few ulps.
+
+    The closed form's terms cancel for large sigma0 and alpha_bar; then the
+    integrand, written without cancellation as (q(s) + q)(a/(h s) + 1 - a)
+    (q(s) - q = (h - s)(a/(h s) + 1 - a) exactly), is integrated instead.
+    """
+    one_s = 1.0 - s
+    r1 = a2_s * one_s / s
+    r2 = -k1 * math.log(s) if k1 != 0.0 else 0.0
+    r3 = (k0 - g2half * (1.0 + s)) * one_s
+    value = r1 + r2 + r3
+    if abs(r1) + abs(r2) + abs(r3) <= _R_S_CANCELLATION_LIMIT * abs(value):
+        return value
+    total = 0.0
+    for i in range(_GL12_NODES.size):
+        h = s + one_s * _GL12_NODES[i]
+        q = (1.0 - h) * (1.0 + a * (1.0 - h) / h)
+        total += _GL12_WEIGHTS[i] * (q_s + q) * (a / (h * s) + 1.0 - a)
+    return one_s * total
+
+
 @njit(cache=True, error_model="numpy")
 def _constants(s, a):
-    """Per-point constants of the closed form: ln(1 - s), q(s)^2, K1, K0, gamma^2/2."""
+    """Per-point constants of the closed form: ln(1 - s), q(s)^2, K1, K0,
+    gamma^2/2, alpha_bar^2/sigma0, s and R(s)."""
     beta = 1.0 - 2.0 * a
     gamma = 1.0 - a
     q_s = (1.0 - s) * (a + (1.0 - a) * s) / s
     k1 = a * (a + 2.0 * s * beta) / (s * s)
     k0 = gamma * (2.0 * beta - gamma * s)
-    return math.log1p(-s), q_s * q_s, k1, k0, 0.5 * gamma * gamma, a * a / s
+    g2half = 0.5 * gamma * gamma
+    a2_s = a * a / s
+    r_s = _pole_free_part_at_sigma0(s, a, q_s, k1, k0, g2half, a2_s)
+    return math.log1p(-s), q_s * q_s, k1, k0, g2half, a2_s, s, r_s
 
 
 @njit(cache=True, error_model="numpy")
-def _f_closed_terms(t, e, h, k):
+def _f_closed_terms(t, u, e, h, k):
     """f = q(s)^2 (t - ln(1 - s)) + R(H), R = int_1^H [q^2 - q(s)^2]/(h - s) dh.
 
-    ``k`` is :func:`_constants`.  Returns f and the sum of the magnitudes of
-    its terms (the cancellation gauge).
+    ``k`` is :func:`_constants`.  Deep in the layer (u < s) R is taken as
+    R(s) + [R(H) - R(s)], the bracket a sum of small terms proportional to u,
+    so R keeps the accuracy of R(s) where the root and a deep peak lie.
+    Returns f and the sum of the magnitudes of its terms (the cancellation gauge).
     """
-    log_one_s, q_s2, k1, k0, g2half, a2_s = k
+    log_one_s, q_s2, k1, k0, g2half, a2_s, s, r_s = k
     pole = q_s2 * (t - log_one_s)
+    if u < s:
+        d1 = -u * a2_s / (h * s)
+        d2 = -k1 * math.log1p(u / s) if k1 != 0.0 else 0.0
+        d3 = (g2half * (h + s) - k0) * u
+        size = abs(pole) + abs(r_s) + abs(d1) + abs(d2) + abs(d3)
+        return pole + r_s + d1 + d2 + d3, size
     r1 = a2_s * e / h
     r2 = -k1 * math.log(h) if k1 != 0.0 else 0.0
     r3 = (k0 - g2half * (1.0 + h)) * e
@@ -158,29 +202,24 @@ def _f_closed_terms(t, e, h, k):
 
 
 @njit(cache=True, error_model="numpy")
-def _f_closed(t, e, h, k):
-    return _f_closed_terms(t, e, h, k)[0]
-
-
-@njit(cache=True, error_model="numpy")
-def _f(t, e, h, s, a, k):
+def _f(t, u, e, h, s, a, k):
     """f (18a) at a state, to about 1e-14 relative wherever it is evaluated."""
     if e <= _QUADRATURE_LIMIT * (1.0 - s):
         return _f_quadrature_e(e, s, a)
-    value, size = _f_closed_terms(t, e, h, k)
+    value, size = _f_closed_terms(t, u, e, h, k)
     if size <= _CANCELLATION_LIMIT * abs(value):
         return value
     return _f_quadrature_t(t, s, a)
 
 
 @njit(cache=True, error_model="numpy")
-def _f_fast(t, e, h, s, a, k):
+def _f_fast(t, u, e, h, s, a, k):
     """(f, exact) for the Newton iterations: the closed form (relative error < 1e-7)
     where only the quadrature in t would be exact (then exact is False and the
     final steps use :func:`_f`)."""
     if e <= _QUADRATURE_LIMIT * (1.0 - s):
         return _f_quadrature_e(e, s, a), True
-    value, size = _f_closed_terms(t, e, h, k)
+    value, size = _f_closed_terms(t, u, e, h, k)
     return value, size <= _CANCELLATION_LIMIT * abs(value)
 
 
@@ -197,7 +236,7 @@ def _f_at_h(h, s, a):
     e = 1.0 - h
     if u <= 0.0:
         return -math.inf if u == 0.0 else math.nan
-    return _f(math.log(u), e, h, s, a, _constants(s, a))
+    return _f(math.log(u), u, e, h, s, a, _constants(s, a))
 
 
 @njit(cache=True, error_model="numpy")
@@ -319,7 +358,7 @@ def _root_t(s, a, c, k, tau, lo, hi):
     exact = True
     for _ in range(_MAX_ITER):
         t, u, e, h = _from_tau(tau, s, k[0])
-        f, exact = _f_fast(t, e, h, s, a, k)
+        f, exact = _f_fast(t, u, e, h, s, a, k)
         dz = _halley_dz(tau, f, e, h, u, a, log_c)
         tau = _times_exp(tau, dz)
         if abs(dz) <= _FAST_TOL:
@@ -327,7 +366,7 @@ def _root_t(s, a, c, k, tau, lo, hi):
     if not exact:
         for _ in range(3):
             t, u, e, h = _from_tau(tau, s, k[0])
-            dz = _halley_dz(tau, _f(t, e, h, s, a, k), e, h, u, a, log_c)
+            dz = _halley_dz(tau, _f(t, u, e, h, s, a, k), e, h, u, a, log_c)
             tau = _times_exp(tau, dz)
             if abs(dz) <= _FAST_TOL:
                 break
@@ -376,7 +415,7 @@ def _peak_t(s, a, c, k, t, lo, hi, t_mf):
     v = 1.0
     for _ in range(_MAX_ITER):
         t, u, e, h = _from_t(t, s)
-        f, exact = _f_fast(t, e, h, s, a, k)
+        f, exact = _f_fast(t, u, e, h, s, a, k)
         v = 1.0 + c * f
         p, dp, d2p = _peak_residual(t, u, e, h, v, s, a, c)
         if p < 0.0:
@@ -401,7 +440,7 @@ def _peak_t(s, a, c, k, t, lo, hi, t_mf):
         t = target if lo < target < hi else 0.5 * (lo + hi)
     for _ in range(3):
         t, u, e, h = _from_t(t, s)
-        v = 1.0 + c * _f(t, e, h, s, a, k)
+        v = 1.0 + c * _f(t, u, e, h, s, a, k)
         p, dp, d2p = _peak_residual(t, u, e, h, v, s, a, c)
         delta = _halley_delta(p, dp, d2p)
         q = _q(e, h, a)
@@ -442,7 +481,7 @@ def _solve_one(s, a, mass_bar):
         t_p = math.log(u_p)
         h_p = 1.0 - e_p
     else:
-        r_s = _f_closed(log_one_s, one_s, s, k)  # = R(s): the pole term vanishes
+        r_s = k[7]  # R(s)
         tau_sw = -_LOG_SWITCH
         tau = (1.0 / c + r_s) / k[1]
         e1 = math.exp((_LOG3 + k[0] - math.log(c)) / 3.0)
@@ -471,7 +510,10 @@ def _solve_one(s, a, mass_bar):
             e_p = one_s - u_p
             h_p = s + u_p
     q = _q(e_p, h_p, a)
-    force = lift_scale * q * q * v_p / u_p if u_p > 0.0 else math.inf
+    if u_p >= 2.2250738585072014e-308:
+        force = lift_scale * q * q * v_p / u_p
+    else:  # a subnormal gap has lost bits: divide by u 2^600, rebuilt from t
+        force = lift_scale * q * q * v_p / math.exp(t_p + _LOG_2_600) * 2.0**600
     if 0.0 < force < math.inf:
         log_force = math.log(force)
     else:  # the force is past the double range: add the logarithms
@@ -497,5 +539,5 @@ def _f_many(h, s, a, out):
 def _f_at_t(t, s, a):
     """f at t = ln(H - s): the form that stays exact for gaps below 1e-300."""
     t, u, e, h = _from_t(t, s)
-    return _f(t, e, h, s, a, _constants(s, a))
+    return _f(t, u, e, h, s, a, _constants(s, a))
 
