@@ -452,6 +452,15 @@ def _peak_t(s, a, c, k, t, lo, hi, t_mf):
 
 
 @njit(cache=True, error_model="numpy")
+def _peak_guess_e(s, a, c, e_mf, u_mf, h_mf):
+    """One Halley step in e on P from the root (v = 0 there): error < 2 %."""
+    p, dp, d2p = _peak_residual(0.0, u_mf, e_mf, h_mf, 0.0, s, a, c)
+    iu = 1.0 / u_mf
+    delta = _halley_delta(p, -dp * iu, (d2p - dp) * iu * iu)
+    return min(max(e_mf + delta, 0.5 * _SHALLOW_PEAK * e_mf), e_mf)
+
+
+@njit(cache=True, error_model="numpy")
 def _solve_one(s, a, mass_bar):
     """H_mf, ln(H_mf - s), H_m at peak, peak F_S, ln(peak F_S) for one point."""
     one_s = 1.0 - s
@@ -476,19 +485,17 @@ def _solve_one(s, a, mass_bar):
         u_mf = one_s - e_mf
         t_mf = math.log(u_mf)
         h_mf = 1.0 - e_mf
-        e_p, v_p = _peak_e(s, a, c, _SHALLOW_PEAK * e_mf, 0.0, e_mf)
+        e_p, v_p = _peak_e(s, a, c, _peak_guess_e(s, a, c, e_mf, u_mf, h_mf), 0.0, e_mf)
         u_p = one_s - e_p
         t_p = math.log(u_p)
         h_p = 1.0 - e_p
     else:
-        r_s = k[7]  # R(s)
+        # one Halley step in z = ln(tau) from the switch, where f is known
+        # (median error 2 %), below the deep bound tau <= (1/c + R(s))/q(s)^2
         tau_sw = -_LOG_SWITCH
-        tau = (1.0 / c + r_s) / k[1]
-        e1 = math.exp((_LOG3 + k[0] - math.log(c)) / 3.0)
-        e0 = e1 * math.exp(-math.log(1.0 + 0.75 * e1 * (2.0 * a + 1.0 / one_s)) / 3.0)
-        if e0 < one_s:
-            tau = min(tau, -math.log1p(-e0 / one_s))
-        tau = max(tau, tau_sw)
+        tau_deep = (1.0 / c + k[7]) / k[1]
+        dz = _halley_dz(tau_sw, f_sw, e_sw, 1.0 - e_sw, one_s - e_sw, a, math.log(c))
+        tau = min(max(tau_sw * math.exp(dz), tau_sw), tau_deep)
         tau = _root_t(s, a, c, k, tau, tau_sw, math.inf)
         t_mf, u_mf, e_mf, h_mf = _from_tau(tau, s, log_one_s)
         # the peak: P < 0 on the deep side
@@ -501,10 +508,9 @@ def _solve_one(s, a, mass_bar):
             t_p = math.log(u_p)
             h_p = 1.0 - e_p
         else:
-            e_guess = _SHALLOW_PEAK * e_mf
-            t_guess = math.log(one_s - e_guess)
-            t0 = min(t_mf + 1.0, t_guess)
-            t0 = min(max(t0, t_mf), t_sw)
+            # one Halley step on P from the root, where v = 0 (error < 3 %)
+            p, dp, d2p = _peak_residual(t_mf, u_mf, e_mf, h_mf, 0.0, s, a, c)
+            t0 = min(max(t_mf + _halley_delta(p, dp, d2p), t_mf), t_sw)
             t_p, v_p = _peak_t(s, a, c, k, t0, t_mf, t_sw, t_mf)
             u_p = math.exp(t_p)
             e_p = one_s - u_p
