@@ -491,11 +491,16 @@ def _solve_one(s, a, mass_bar):
         h_p = 1.0 - e_p
     else:
         # one Halley step in z = ln(tau) from the switch, where f is known
-        # (median error 2 %), below the deep bound tau <= (1/c + R(s))/q(s)^2
+        # (median error 2 %), kept within the bounds that -f = q(s)^2 tau - R(H),
+        # 0 < R(H) < R(s), gives: 1/(c q(s)^2) < tau < (1/c + R(s))/q(s)^2
         tau_sw = -_LOG_SWITCH
         tau_deep = (1.0 / c + k[7]) / k[1]
+        tau_low = max(1.0 / (c * k[1]), tau_sw)
         dz = _halley_dz(tau_sw, f_sw, e_sw, 1.0 - e_sw, one_s - e_sw, a, math.log(c))
-        tau = min(max(tau_sw * math.exp(dz), tau_sw), tau_deep)
+        tau = tau_sw * math.exp(dz)
+        # deep down (or where that step falls short of the lower bound) the deep
+        # bound itself is the better guess: its error is R(s) - R(H) ~ exp(-tau)
+        tau = tau_deep if tau <= tau_low or tau_low >= 4.0 else min(tau, tau_deep)
         tau = _root_t(s, a, c, k, tau, tau_sw, math.inf)
         t_mf, u_mf, e_mf, h_mf = _from_tau(tau, s, log_one_s)
         # the peak: P < 0 on the deep side
