@@ -354,7 +354,9 @@ def polish(study, start, *, extra_starts=()):
     cache = {}
 
     def evaluate_z(z):
-        key = tuple(np.round(z, 15))
+        # keyed by the exact point: a rounded key would hand a point on an active
+        # constraint the feasibility of a neighbour one ulp away
+        key = tuple(float(x) for x in z)
         if key not in cache:
             value, cons, _ = objective(study, unpack(z))
             cache[key] = (float(value), -np.asarray(cons, float))
