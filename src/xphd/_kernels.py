@@ -1,7 +1,9 @@
 """Numba kernels of the impact solution.  Private: plain float64, no validation.
 
 fastmath stays off and division follows numpy's rules (error_model="numpy"), so
-NaN and inf propagate instead of raising inside parallel loops.
+NaN and inf propagate instead of raising inside parallel loops.  The helpers are
+inlined at Numba's level (inline="always"): as separate functions their tuple
+arguments went through memory and LLVM could not optimise across them (10 %).
 
 Notation (MODEL.md): s = sigma0, a = alpha_bar, H = H_m, u = H - s (the gap),
 t = ln u, e = 1 - H (the stroke done), tau = ln(1 - s) - t, q(H) = rho_bar (1 - H).
@@ -59,19 +61,19 @@ _FAST_TOL = 1e-5
 _EXACT_TOL = 1e-9
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _q(e, h, a):
     """q = rho_bar (1 - H) = e (1 + a e / H), no cancellation near H = 1."""
     return e * (1.0 + a * e / h)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _dq(h, a):
     """dq/dH = -a/H^2 - (1 - a)."""
     return -a / (h * h) - (1.0 - a)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _f_quadrature_e(e, s, a):
     """f = -int_0^e eps^2 (1 + a eps/(1 - eps))^2 / (1 - s - eps) d eps (18a)."""
     one_s = 1.0 - s
@@ -96,14 +98,14 @@ _T8_Y, _T8_V = _T8_X[4:], _T8_W[4:]
 _T10_Y, _T10_V = _T10_X[5:], _T10_W[5:]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _q2_at_gap(u, s, a):
     e = (1.0 - s) - u
     q = _q(e, s + u, a)
     return q * q
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _f_quadrature_t(t, s, a):
     """f = -int_t^ln(1-s) q(s + exp(tau))^2 d tau (18a in the gap's logarithm)."""
     length = math.log1p(-s) - t
@@ -139,7 +141,7 @@ _GL12_NODES, _GL12_WEIGHTS = 0.5 * (1.0 + _GL12_X), 0.5 * _GL12_W
 _R_S_CANCELLATION_LIMIT = 4.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _pole_free_part_at_sigma0(s, a, q_s, k1, k0, g2half, a2_s):
     """R(s) = int_s^1 [q(s)^2 - q^2]/(h - s) dh > 0, to a few ulps.
 
@@ -162,7 +164,7 @@ def _pole_free_part_at_sigma0(s, a, q_s, k1, k0, g2half, a2_s):
     return one_s * total
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _constants(s, a):
     """Per-point constants of the closed form: ln(1 - s), q(s)^2, K1, K0,
     gamma^2/2, alpha_bar^2/sigma0, s and R(s)."""
@@ -177,7 +179,7 @@ def _constants(s, a):
     return math.log1p(-s), q_s * q_s, k1, k0, g2half, a2_s, s, r_s
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _f_closed_terms(t, u, e, h, k):
     """f = q(s)^2 (t - ln(1 - s)) + R(H), R = int_1^H [q^2 - q(s)^2]/(h - s) dh.
 
@@ -201,7 +203,7 @@ def _f_closed_terms(t, u, e, h, k):
     return pole + r1 + r2 + r3, size
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _f(t, u, e, h, s, a, k):
     """f (18a) at a state, to about 1e-14 relative wherever it is evaluated."""
     if e <= _QUADRATURE_LIMIT * (1.0 - s):
@@ -212,7 +214,7 @@ def _f(t, u, e, h, s, a, k):
     return _f_quadrature_t(t, s, a)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _f_fast(t, u, e, h, s, a, k):
     """(f, exact) for the Newton iterations: the closed form (relative error < 1e-7)
     where only the quadrature in t would be exact (then exact is False and the
@@ -223,7 +225,7 @@ def _f_fast(t, u, e, h, s, a, k):
     return value, size <= _CANCELLATION_LIMIT * abs(value)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _from_t(t, s):
     u = math.exp(t)
     return t, u, (1.0 - s) - u, s + u
@@ -239,7 +241,7 @@ def _f_at_h(h, s, a):
     return _f(math.log(u), u, e, h, s, a, _constants(s, a))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _from_tau(tau, s, log_one_s):
     """State at tau = ln(1 - s) - t = -ln(1 - e/(1 - s)) > 0: u and e both exact."""
     one_s = 1.0 - s
@@ -249,7 +251,7 @@ def _from_tau(tau, s, log_one_s):
     return log_one_s - tau, u, e, s + u if u < e else 1.0 - e
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _times_exp(x, dz):
     """x exp(dz), by the series for the small last steps of an iteration."""
     if abs(dz) < 1e-4:  # series error < dz^4/24 < 5e-18
@@ -257,7 +259,7 @@ def _times_exp(x, dz):
     return x * math.exp(dz)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _halley_dz(tau, f, e, h, u, a, log_c):
     """Halley step in z = ln(tau) on L(z) = ln(-f) + ln(c) = 0 (f < 0).
 
@@ -275,7 +277,7 @@ def _halley_dz(tau, f, e, h, u, a, log_c):
     return -res / lz
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _peak_residual(t, u, e, h, v, s, a, c):
     """P = v (q - 2u q') - c q^3 with dP/dt and d2P/dt2 (t = ln u, v = w/w0).
 
@@ -304,7 +306,7 @@ _LOG_SWITCH = math.log1p(-_QUADRATURE_LIMIT)  # t at the e/t switch, minus ln(1 
 _SHALLOW_PEAK = 0.7368062997280773  # (2/5)^(1/3): e_peak/e_mf as e_mf -> 0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _q_derivatives(e, h, a):
     """q, dq/dH, d2q/dH2 at a state."""
     inv_h = 1.0 / h
@@ -312,14 +314,14 @@ def _q_derivatives(e, h, a):
     return e * (1.0 + a * e * inv_h), -a_h2 - (1.0 - a), 2.0 * a_h2 * inv_h
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _halley_delta(r, d1, d2):
     """Halley's step for r + d1 x + d2 x^2 / 2 = 0 (Newton's where it degenerates)."""
     den = d1 * d1 - 0.5 * r * d2
     return -r * d1 / den if den > 0.25 * d1 * d1 else -r / d1
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _root_e(s, a, c, e, lo, hi):
     """H_mf in the e region (e <= 0.2 (1 - s)): Halley in e on v = 1 + c f, f by
     quadrature in e.  No transcendental function per step.  Returns e_mf."""
@@ -349,7 +351,7 @@ def _root_e(s, a, c, e, lo, hi):
     return e
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _root_t(s, a, c, k, tau, lo, hi):
     """H_mf in the t region: Halley in z = ln(tau), tau = ln(1 - s) - t, on
     L = ln(-f) + ln c (linear in z at both asymptotes).  Returns tau_mf."""
@@ -373,7 +375,7 @@ def _root_t(s, a, c, k, tau, lo, hi):
     return tau
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _peak_e(s, a, c, e, lo, hi):
     """Peak in the e region: Halley in e on P (see _peak_residual).  Returns e, v."""
     one_s = 1.0 - s
@@ -407,7 +409,7 @@ def _peak_e(s, a, c, e, lo, hi):
     return e, v
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _peak_t(s, a, c, k, t, lo, hi, t_mf):
     """Peak in the t region: Halley in t on P, fast f, then exact steps."""
     floor = 4.0 * 2.2e-16 * abs(t_mf)
@@ -451,7 +453,7 @@ def _peak_t(s, a, c, k, t, lo, hi, t_mf):
     return t, v
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _peak_guess_e(s, a, c, e_mf, u_mf, h_mf):
     """One Halley step in e on P from the root (v = 0 there): error < 2 %."""
     p, dp, d2p = _peak_residual(0.0, u_mf, e_mf, h_mf, 0.0, s, a, c)
@@ -473,14 +475,17 @@ def _solve_one(s, a, mass_bar):
     f_sw = _f_quadrature_e(e_sw, s, a)
     v_sw = 1.0 + c * f_sw
     if v_sw <= 0.0:
-        # shallow: f ~ -e^3 (A + B e), A = 1/(3(1-s)), B from f at the switch
+        # shallow: f ~ -e^3 (A + B e + C e^2) with the Taylor coefficients
+        # A = 1/(3(1-s)), B = A (3/4)(2a + 1/(1-s)) and C from f at the switch;
+        # two Newton steps on that model from its cubic root (error < 2 %)
         A = 1.0 / (3.0 * one_s)
-        B = (-f_sw / (e_sw * e_sw * e_sw) - A) / e_sw
-        e0 = math.exp((math.log(3.0 * one_s) - math.log(c)) / 3.0)
-        e0 = min(e0, e_sw)
-        g = c * e0 * e0 * e0 * (A + B * e0) - 1.0
-        gp = c * e0 * e0 * (3.0 * A + 4.0 * B * e0)
-        e0 = min(max(e0 - g / gp, 0.5 * e0), e_sw)
+        B = 0.75 * A * (2.0 * a + 1.0 / one_s)
+        C = (-f_sw / (e_sw * e_sw * e_sw) - A - B * e_sw) / (e_sw * e_sw)
+        e0 = min(math.exp((math.log(3.0 * one_s) - math.log(c)) / 3.0), e_sw)
+        for _ in range(2):
+            g = c * e0 * e0 * e0 * (A + e0 * (B + C * e0)) - 1.0
+            gp = c * e0 * e0 * (3.0 * A + e0 * (4.0 * B + 5.0 * C * e0))
+            e0 = min(max(e0 - g / gp, 0.5 * e0), e_sw)
         e_mf = _root_e(s, a, c, e0, 0.0, e_sw)
         u_mf = one_s - e_mf
         t_mf = math.log(u_mf)
