@@ -322,6 +322,31 @@ def _halley_delta(r, d1, d2):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _safeguarded_halley(x, r, d1, d2, lo, hi, rising, guard, tol):
+    """One Halley step on r(x) towards its root in the bracket (lo, hi).
+
+    ``rising``: r increases with x.  The bracket shrinks to the current point
+    first.  A step that points uphill, or (``guard``) comes from a point where
+    the quadratic model is untrustworthy (|r r''| > r'^2, as near an extremum
+    of a residual that is not monotone), is replaced by bisection; so is one
+    that leaves the bracket.  Returns the new x, lo, hi and whether the step was
+    below ``tol`` (then x is the root to about tol^3).
+    """
+    above = (r < 0.0) == rising  # the root lies at larger x
+    if above:
+        lo = x
+    else:
+        hi = x
+    delta = _halley_delta(r, d1, d2)
+    if (delta > 0.0) != above or (guard and abs(r * d2) > d1 * d1):
+        return 0.5 * (lo + hi), lo, hi, False
+    target = x + delta
+    if abs(delta) <= tol:
+        return min(max(target, lo), hi), lo, hi, True
+    return (target if lo < target < hi else 0.5 * (lo + hi)), lo, hi, False
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _root_e(s, a, c, e, lo, hi):
     """H_mf in the e region (e <= 0.2 (1 - s)): Halley in e on v = 1 + c f, f by
     quadrature in e.  No transcendental function per step.  Returns e_mf."""
@@ -336,18 +361,9 @@ def _root_e(s, a, c, e, lo, hi):
         iu = 1.0 / u
         d1 = -v1 * iu  # dv/de (dt/de = -1/u)
         d2 = (v2 - v1) * iu * iu
-        if r < 0.0:
-            hi = e
-        else:
-            lo = e
-        delta = _halley_delta(r, d1, d2)
-        if (delta > 0.0) != (r > 0.0):  # uphill: v is not monotone in reach
-            e = 0.5 * (lo + hi)
-            continue
-        target = e + delta
-        if abs(delta) <= _FAST_TOL * e:
-            return min(max(target, lo), hi)
-        e = target if lo < target < hi else 0.5 * (lo + hi)
+        e, lo, hi, done = _safeguarded_halley(e, r, d1, d2, lo, hi, False, False, _FAST_TOL * e)
+        if done:
+            break
     return e
 
 
@@ -388,24 +404,15 @@ def _peak_e(s, a, c, e, lo, hi):
         iu = 1.0 / u
         d1 = -dp * iu
         d2 = (d2p - dp) * iu * iu
-        if p < 0.0:
-            hi = e
-        else:
-            lo = e
-        delta = _halley_delta(p, d1, d2)
-        if (delta > 0.0) != (p > 0.0) or abs(p * d2) > d1 * d1:
-            # uphill, or near an extremum of P (P is not monotone): bisect
-            e = 0.5 * (lo + hi)
-            continue
-        target = e + delta
-        if abs(delta) <= _FAST_TOL * e:
-            target = min(max(target, lo), hi)
+        # P < 0 on the deep side (larger e); P need not be monotone: guarded
+        new, lo, hi, done = _safeguarded_halley(e, p, d1, d2, lo, hi, False, True, _FAST_TOL * e)
+        if done:  # v at the new point from its e-derivatives (dv/dt = c q^2)
             q, dq, _ = _q_derivatives(e, h, a)
             v1 = c * q * q
             v2 = 2.0 * v1 * dq * u / q if q > 0.0 else 0.0
-            step = target - e
-            return target, v + (-v1 * iu) * step + 0.5 * (v2 - v1) * iu * iu * step * step
-        e = target if lo < target < hi else 0.5 * (lo + hi)
+            step = new - e
+            return new, v + (-v1 * iu) * step + 0.5 * (v2 - v1) * iu * iu * step * step
+        e = new
     return e, v
 
 
@@ -420,26 +427,17 @@ def _peak_t(s, a, c, k, t, lo, hi, t_mf):
         f, exact = _f_fast(t, u, e, h, s, a, k)
         v = 1.0 + c * f
         p, dp, d2p = _peak_residual(t, u, e, h, v, s, a, c)
-        if p < 0.0:
-            lo = t
-        else:
-            hi = t
-        delta = _halley_delta(p, dp, d2p)
-        if (delta > 0.0) != (p < 0.0) or abs(p * d2p) > dp * dp:
-            # uphill, or near an extremum of P (P is not monotone): bisect
-            t = 0.5 * (lo + hi)
-            continue
-        target = t + delta
-        scale = max(1.0, abs(t - t_mf))
-        if abs(delta) <= _FAST_TOL * scale or abs(delta) <= floor:
-            q = _q(e, h, a)
-            t_new = min(max(target, lo), hi)
+        # P < 0 on the deep side; the peak needs t - t_mf resolved, not t
+        tol = max(_FAST_TOL * max(1.0, abs(t - t_mf)), floor)
+        new, lo, hi, done = _safeguarded_halley(t, p, dp, d2p, lo, hi, True, True, tol)
+        if done:
             if exact:
-                step = t_new - t
-                return t_new, v + c * q * (q + u * _dq(h, a) * step) * step
-            t = t_new
+                q = _q(e, h, a)
+                step = new - t
+                return new, v + c * q * (q + u * _dq(h, a) * step) * step
+            t = new
             break
-        t = target if lo < target < hi else 0.5 * (lo + hi)
+        t = new
     for _ in range(3):
         t, u, e, h = _from_t(t, s)
         v = 1.0 + c * _f(t, u, e, h, s, a, k)
