@@ -1,5 +1,6 @@
 """solve_impact against MODEL.md's table and a 60-digit mpmath reference."""
 import math
+import warnings
 
 import mpmath as mp
 import numba
@@ -240,3 +241,17 @@ def test_large_mass_limit():
     assert math.isclose(sol.log_gap_final, -1 / (c * (1 - s) ** 2), rel_tol=1e-3)
     assert math.isclose(math.log(sol.h_peak - s) if sol.h_peak > s else sol.log_gap_final + 1,
                         sol.log_gap_final + 1, rel_tol=1e-6)
+
+
+def test_broadcast_and_read_only_inputs_are_quiet():
+    # numpy warns when Numba inspects a broadcast view; read-only arrays would need
+    # a second compilation: the wrapper hands the kernel fresh contiguous copies
+    ro = np.array([0.1, 0.2])
+    ro.flags.writeable = False
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sol = xphd.solve_impact(ro, 0.5, ro)
+        one = xphd.solve_impact(np.array([0.1]), 0.5, 0.1)  # a broadcast view of length 1
+    assert sol.h_final[0] == one.h_final[0] == xphd.solve_impact(0.1, 0.5, 0.1).h_final
+    # one compiled variant of the kernel serves all of them (no read-only twin)
+    assert len(_kernels._solve_many.signatures) == 1

@@ -52,3 +52,20 @@ def check_scalar(name, value, low=None, high=None, *, low_open=True, high_open=T
     if not ok:
         raise ValueError(_message(name, x, low, high, low_open, high_open, unit))
     return x
+
+
+def flat_broadcast(*arrays):
+    """(shape, flat arrays) for a kernel: broadcast, C-contiguous, writable float64.
+
+    Broadcast views are copied: Numba types read-only arrays separately (a second
+    compilation) and numpy warns when Numba inspects a broadcast view's flags.
+    """
+    shape = np.broadcast_shapes(*(np.shape(x) for x in arrays))
+    flat = []
+    for x in arrays:
+        x = np.asarray(x, dtype=np.float64)
+        if x.shape == shape:
+            flat.append(np.require(x, np.float64, ["C", "W"]).reshape(-1))
+        else:
+            flat.append(np.broadcast_to(x, shape).reshape(-1).copy())
+    return shape, flat

@@ -4,7 +4,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _kernels
-from ._validate import MODEL_DOMAIN, check_range, check_scalar
+from ._validate import MODEL_DOMAIN, check_range, check_scalar, flat_broadcast
 
 __all__ = ["ImpactSolution", "solve_impact", "MODEL_DOMAIN"]
 
@@ -78,9 +78,7 @@ def solve_impact(sigma0, alpha_bar, mass_bar):
     s = check_range("sigma0", sigma0, 0.0, 1.0)
     a = check_range("alpha_bar", alpha_bar, 0.0, None, low_open=False)
     m = check_range("mass_bar", mass_bar, 0.0, None)
-    s, a, m = np.broadcast_arrays(s, a, m)
-    shape = s.shape
-    flat = [np.ascontiguousarray(x).ravel() for x in (s, a, m)]
+    shape, flat = flat_broadcast(s, a, m)
     outs = [np.empty(flat[0].size) for _ in range(5)]
     _kernels._solve_many(*flat, *outs)
     return ImpactSolution(*(o.reshape(shape) for o in outs))

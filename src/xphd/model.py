@@ -9,7 +9,7 @@ backing) and ``mass_bar`` = M D w_0 / (eta rho_i^2 h_0^2).
 import numpy as np
 
 from . import _kernels
-from ._validate import check_range
+from ._validate import check_range, flat_broadcast
 
 __all__ = [
     "equivalent_radius",
@@ -152,14 +152,9 @@ def f_alpha(h_m, sigma0, alpha_bar):
     s = _sigma0(sigma0)
     h = _h_m(h_m, s)
     a = _alpha_bar(alpha_bar)
-    hb, sb, ab = np.broadcast_arrays(h, s, a)
-    out = np.empty(hb.shape)
-    _kernels._f_many(
-        np.ascontiguousarray(hb).ravel(),
-        np.ascontiguousarray(sb).ravel(),
-        np.ascontiguousarray(ab).ravel(),
-        out.reshape(-1),
-    )
+    shape, (hb, sb, ab) = flat_broadcast(h, s, a)
+    out = np.empty(shape)
+    _kernels._f_many(hb, sb, ab, out.reshape(-1))
     return out
 
 
