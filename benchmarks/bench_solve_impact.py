@@ -89,6 +89,15 @@ def scipy_vectorised(s, a, m):
     return np.stack([t_mf, -mn.f_x], axis=1)
 
 
+def region_masks(tau):
+    """The kernel's regions: above the e/t switch (f by quadrature in e), the
+    transition (closed form, often an exact step by quadrature in t), deep."""
+    switch = -math.log(0.8)
+    return [("e region (tau < 0.22)", tau < switch),
+            ("transition (0.22 <= tau < 5)", (tau >= switch) & (tau < 5)),
+            ("deep (tau >= 5)", tau >= 5)]
+
+
 def rate(fn, *args, repeat=1):
     best = math.inf
     for _ in range(repeat):
@@ -148,6 +157,16 @@ def main(argv=None):
     r_v, p_v = agreement(vec_res, n_vec)
     print(f"| scipy.optimize.elementwise (find_root + find_minimum) | {n_vec:,} | {vec:,.0f} | "
           f"{one / vec:,.0f} | {r_v:.1%} | {p_v:.1%} |")
+    print("\nwhere the time goes (1 thread), by where the final thickness lies "
+          "(tau = ln(1 - sigma0) - ln gap):\n")
+    print("| region | share of points | ns per point |")
+    print("|---|---:|---:|")
+    tau = np.log1p(-s) - sol.log_gap_final
+    numba.set_num_threads(1)
+    for name, sel in region_masks(tau):
+        rate_sel, _ = rate(lambda *x: xphd.solve_impact(*x), s[sel], a[sel], m[sel], repeat=3)
+        print(f"| {name} | {sel.mean():.1%} | {1e9 / rate_sel:.0f} |")
+    numba.set_num_threads(threads)
     imp, first, first_arr = first_call_seconds()
     print(f"\nfresh process, Numba cache warm: import xphd {imp * 1e3:.0f} ms, first scalar "
           f"solve_impact {first * 1e3:.1f} ms, first array call {first_arr * 1e3:.1f} ms")
