@@ -466,8 +466,6 @@ def _solve_one(s, a, mass_bar):
     one_s = 1.0 - s
     lift_scale = math.pi * s * s / (2.0 * one_s * one_s)  # C of (14)
     c = lift_scale / mass_bar
-    k = _constants(s, a)
-    log_one_s = k[0]
     # the e/t switch decides where the root and the peak lie
     e_sw = _QUADRATURE_LIMIT * one_s
     f_sw = _f_quadrature_e(e_sw, s, a)
@@ -493,6 +491,8 @@ def _solve_one(s, a, mass_bar):
         t_p = math.log(u_p)
         h_p = 1.0 - e_p
     else:
+        k = _constants(s, a)  # the closed form's (the e region needs none)
+        log_one_s = k[0]
         # one Halley step in z = ln(tau) from the switch, where f is known
         # (median error 2 %), kept within the bounds that -f = q(s)^2 tau - R(H),
         # 0 < R(H) < R(s), gives: 1/(c q(s)^2) < tau < (1/c + R(s))/q(s)^2
