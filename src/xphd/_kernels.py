@@ -357,7 +357,7 @@ def _root_e(s, a, c, e, lo, hi):
         r = 1.0 + c * _f_quadrature_e(e, s, a)
         q, dq, _ = _q_derivatives(e, h, a)
         v1 = c * q * q  # dv/dt
-        v2 = 2.0 * v1 * dq * u / q if q > 0.0 else 0.0  # d2v/dt2
+        v2 = 2.0 * c * q * dq * u  # d2v/dt2
         iu = 1.0 / u
         d1 = -v1 * iu  # dv/de (dt/de = -1/u)
         d2 = (v2 - v1) * iu * iu
@@ -368,11 +368,9 @@ def _root_e(s, a, c, e, lo, hi):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _root_t(s, a, c, k, tau, lo, hi):
+def _root_t(s, a, c, log_c, k, tau):
     """H_mf in the t region: Halley in z = ln(tau), tau = ln(1 - s) - t, on
     L = ln(-f) + ln c (linear in z at both asymptotes).  Returns tau_mf."""
-    one_s = 1.0 - s
-    log_c = math.log(c)
     exact = True
     for _ in range(_MAX_ITER):
         t, u, e, h = _from_tau(tau, s, k[0])
@@ -409,7 +407,7 @@ def _peak_e(s, a, c, e, lo, hi):
         if done:  # v at the new point from its e-derivatives (dv/dt = c q^2)
             q, dq, _ = _q_derivatives(e, h, a)
             v1 = c * q * q
-            v2 = 2.0 * v1 * dq * u / q if q > 0.0 else 0.0
+            v2 = 2.0 * c * q * dq * u
             step = new - e
             return new, v + (-v1 * iu) * step + 0.5 * (v2 - v1) * iu * iu * step * step
         e = new
@@ -477,7 +475,7 @@ def _solve_one(s, a, mass_bar):
         A = 1.0 / (3.0 * one_s)
         B = 0.75 * A * (2.0 * a + 1.0 / one_s)
         C = (-f_sw / (e_sw * e_sw * e_sw) - A - B * e_sw) / (e_sw * e_sw)
-        e0 = min(math.exp((math.log(3.0 * one_s) - math.log(c)) / 3.0), e_sw)
+        e0 = min(math.exp(math.log(3.0 * one_s / c) / 3.0), e_sw)
         for _ in range(2):
             g = c * e0 * e0 * e0 * (A + e0 * (B + C * e0)) - 1.0
             gp = c * e0 * e0 * (3.0 * A + e0 * (4.0 * B + 5.0 * C * e0))
@@ -499,12 +497,13 @@ def _solve_one(s, a, mass_bar):
         tau_sw = -_LOG_SWITCH
         tau_deep = (1.0 / c + k[7]) / k[1]
         tau_low = max(1.0 / (c * k[1]), tau_sw)
-        dz = _halley_dz(tau_sw, f_sw, e_sw, 1.0 - e_sw, one_s - e_sw, a, math.log(c))
+        log_c = math.log(c)
+        dz = _halley_dz(tau_sw, f_sw, e_sw, 1.0 - e_sw, one_s - e_sw, a, log_c)
         tau = tau_sw * math.exp(dz)
         # deep down (or where that step falls short of the lower bound) the deep
         # bound itself is the better guess: its error is R(s) - R(H) ~ exp(-tau)
         tau = tau_deep if tau <= tau_low or tau_low >= 4.0 else min(tau, tau_deep)
-        tau = _root_t(s, a, c, k, tau, tau_sw, math.inf)
+        tau = _root_t(s, a, c, log_c, k, tau)
         t_mf, u_mf, e_mf, h_mf = _from_tau(tau, s, log_one_s)
         # the peak: P < 0 on the deep side
         t_sw = log_one_s + _LOG_SWITCH
