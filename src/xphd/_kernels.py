@@ -52,13 +52,11 @@ _T10_NODES, _T10_WEIGHTS = 0.5 * (1.0 + _T10_X), 0.5 * _T10_W
 _T_PANEL = 2.0
 # the closed form is used while its terms exceed |f| by at most this factor
 _CANCELLATION_LIMIT = 64.0
-_LOG3 = math.log(3.0)
 _LOG_2_600 = 600.0 * math.log(2.0)
 _MAX_ITER = 60
 # Halley's method converges cubically with a relative constant of order one:
 # after a relative step below 1e-5 the iterate is good to ~1e-15.
 _FAST_TOL = 1e-5
-_EXACT_TOL = 1e-9
 
 
 @njit(cache=True, error_model="numpy", inline="always")
