@@ -35,6 +35,14 @@ class ImpactSolution:
     log_force_peak: np.ndarray
 
 
+_SCALAR_TYPES = (float, int, np.floating, np.integer)
+
+
+def _is_scalar(x):
+    # isinstance first: np.ndim costs ~1 us, a third of a single-design call
+    return isinstance(x, _SCALAR_TYPES) or np.ndim(x) == 0
+
+
 def _check_scalars(sigma0, alpha_bar, mass_bar):
     return (
         check_scalar("sigma0", sigma0, 0.0, 1.0),
@@ -72,9 +80,12 @@ def solve_impact(sigma0, alpha_bar, mass_bar):
     ValueError
         If an argument is NaN, infinite or outside its range.
     """
-    if np.ndim(sigma0) == 0 and np.ndim(alpha_bar) == 0 and np.ndim(mass_bar) == 0:
-        values = _kernels._solve_one(*_check_scalars(sigma0, alpha_bar, mass_bar))
-        return ImpactSolution(*(np.float64(v) for v in values))
+    if _is_scalar(sigma0) and _is_scalar(alpha_bar) and _is_scalar(mass_bar):
+        h_final, log_gap, h_peak, force, log_force = _kernels._solve_one(
+            *_check_scalars(sigma0, alpha_bar, mass_bar))
+        f64 = np.float64
+        return ImpactSolution(f64(h_final), f64(log_gap), f64(h_peak), f64(force),
+                              f64(log_force))
     s = check_range("sigma0", sigma0, 0.0, 1.0)
     a = check_range("alpha_bar", alpha_bar, 0.0, None, low_open=False)
     m = check_range("mass_bar", mass_bar, 0.0, None)
