@@ -46,9 +46,6 @@ _SHORT_QUADRATURE_LIMIT = 0.04
 _T6_X, _T6_W = np.polynomial.legendre.leggauss(6)
 _T8_X, _T8_W = np.polynomial.legendre.leggauss(8)
 _T10_X, _T10_W = np.polynomial.legendre.leggauss(10)
-_T6_NODES, _T6_WEIGHTS = 0.5 * (1.0 + _T6_X), 0.5 * _T6_W
-_T8_NODES, _T8_WEIGHTS = 0.5 * (1.0 + _T8_X), 0.5 * _T8_W
-_T10_NODES, _T10_WEIGHTS = 0.5 * (1.0 + _T10_X), 0.5 * _T10_W
 _T_PANEL = 2.0
 # the closed form is used while its terms exceed |f| by at most this factor
 _CANCELLATION_LIMIT = 64.0
@@ -276,7 +273,7 @@ def _halley_dz(tau, f, e, h, u, a, log_c):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _peak_residual(t, u, e, h, v, s, a, c):
+def _peak_residual(u, e, h, v, a, c):
     """P = v (q - 2u q') - c q^3 with dP/dt and d2P/dt2 (t = ln u, v = w/w0).
 
     P = 0 <=> d ln F_S / dt = 0 (trap 3 of MODEL.md, multiplied by v q / ...);
@@ -305,11 +302,24 @@ _SHALLOW_PEAK = 0.7368062997280773  # (2/5)^(1/3): e_peak/e_mf as e_mf -> 0
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _q_derivatives(e, h, a):
-    """q, dq/dH, d2q/dH2 at a state."""
-    inv_h = 1.0 / h
-    a_h2 = a * inv_h * inv_h
-    return e * (1.0 + a * e * inv_h), -a_h2 - (1.0 - a), 2.0 * a_h2 * inv_h
+def _in_e(d1, d2, u):
+    """First and second t-derivatives as e-derivatives (dt/de = -1/u, d2t/de2 = -1/u^2)."""
+    iu = 1.0 / u
+    return -d1 * iu, (d2 - d1) * iu * iu
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _v_in_e(e, h, u, a, c):
+    """dv/de and d2v/de2 (dv/dt = c q^2, d2v/dt2 = 2 c q q' u)."""
+    q = _q(e, h, a)
+    return _in_e(c * q * q, 2.0 * c * q * _dq(h, a) * u, u)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _from_e(e, s):
+    """State (t, u, e, H) at a stroke e in the e region (u is not small there)."""
+    u = (1.0 - s) - e
+    return math.log(u), u, e, 1.0 - e
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -353,12 +363,7 @@ def _root_e(s, a, c, e, lo, hi):
         u = one_s - e
         h = 1.0 - e
         r = 1.0 + c * _f_quadrature_e(e, s, a)
-        q, dq, _ = _q_derivatives(e, h, a)
-        v1 = c * q * q  # dv/dt
-        v2 = 2.0 * c * q * dq * u  # d2v/dt2
-        iu = 1.0 / u
-        d1 = -v1 * iu  # dv/de (dt/de = -1/u)
-        d2 = (v2 - v1) * iu * iu
+        d1, d2 = _v_in_e(e, h, u, a, c)
         e, lo, hi, done = _safeguarded_halley(e, r, d1, d2, lo, hi, False, False, _FAST_TOL * e)
         if done:
             break
@@ -396,18 +401,14 @@ def _peak_e(s, a, c, e, lo, hi):
         u = one_s - e
         h = 1.0 - e
         v = 1.0 + c * _f_quadrature_e(e, s, a)
-        p, dp, d2p = _peak_residual(0.0, u, e, h, v, s, a, c)
-        iu = 1.0 / u
-        d1 = -dp * iu
-        d2 = (d2p - dp) * iu * iu
+        p, dp, d2p = _peak_residual(u, e, h, v, a, c)
+        d1, d2 = _in_e(dp, d2p, u)
         # P < 0 on the deep side (larger e); P need not be monotone: guarded
         new, lo, hi, done = _safeguarded_halley(e, p, d1, d2, lo, hi, False, True, _FAST_TOL * e)
-        if done:  # v at the new point from its e-derivatives (dv/dt = c q^2)
-            q, dq, _ = _q_derivatives(e, h, a)
-            v1 = c * q * q
-            v2 = 2.0 * c * q * dq * u
+        if done:  # v at the new point from its e-derivatives
+            v_e, v_ee = _v_in_e(e, h, u, a, c)
             step = new - e
-            return new, v + (-v1 * iu) * step + 0.5 * (v2 - v1) * iu * iu * step * step
+            return new, v + v_e * step + 0.5 * v_ee * step * step
         e = new
     return e, v
 
@@ -422,7 +423,7 @@ def _peak_t(s, a, c, k, t, lo, hi, t_mf):
         t, u, e, h = _from_t(t, s)
         f, exact = _f_fast(t, u, e, h, s, a, k)
         v = 1.0 + c * f
-        p, dp, d2p = _peak_residual(t, u, e, h, v, s, a, c)
+        p, dp, d2p = _peak_residual(u, e, h, v, a, c)
         # P < 0 on the deep side; the peak needs t - t_mf resolved, not t
         tol = max(_FAST_TOL * max(1.0, abs(t - t_mf)), floor)
         new, lo, hi, done = _safeguarded_halley(t, p, dp, d2p, lo, hi, True, True, tol)
@@ -437,7 +438,7 @@ def _peak_t(s, a, c, k, t, lo, hi, t_mf):
     for _ in range(3):
         t, u, e, h = _from_t(t, s)
         v = 1.0 + c * _f(t, u, e, h, s, a, k)
-        p, dp, d2p = _peak_residual(t, u, e, h, v, s, a, c)
+        p, dp, d2p = _peak_residual(u, e, h, v, a, c)
         delta = _halley_delta(p, dp, d2p)
         q = _q(e, h, a)
         v += c * q * (q + u * _dq(h, a) * delta) * delta
@@ -450,9 +451,9 @@ def _peak_t(s, a, c, k, t, lo, hi, t_mf):
 @njit(cache=True, error_model="numpy", inline="always")
 def _peak_guess_e(s, a, c, e_mf, u_mf, h_mf):
     """One Halley step in e on P from the root (v = 0 there): error < 2 %."""
-    p, dp, d2p = _peak_residual(0.0, u_mf, e_mf, h_mf, 0.0, s, a, c)
-    iu = 1.0 / u_mf
-    delta = _halley_delta(p, -dp * iu, (d2p - dp) * iu * iu)
+    p, dp, d2p = _peak_residual(u_mf, e_mf, h_mf, 0.0, a, c)
+    d1, d2 = _in_e(dp, d2p, u_mf)
+    delta = _halley_delta(p, d1, d2)
     return min(max(e_mf + delta, 0.5 * _SHALLOW_PEAK * e_mf), e_mf)
 
 
@@ -478,14 +479,9 @@ def _solve_one(s, a, mass_bar):
             g = c * e0 * e0 * e0 * (A + e0 * (B + C * e0)) - 1.0
             gp = c * e0 * e0 * (3.0 * A + e0 * (4.0 * B + 5.0 * C * e0))
             e0 = min(max(e0 - g / gp, 0.5 * e0), e_sw)
-        e_mf = _root_e(s, a, c, e0, 0.0, e_sw)
-        u_mf = one_s - e_mf
-        t_mf = math.log(u_mf)
-        h_mf = 1.0 - e_mf
+        t_mf, u_mf, e_mf, h_mf = _from_e(_root_e(s, a, c, e0, 0.0, e_sw), s)
         e_p, v_p = _peak_e(s, a, c, _peak_guess_e(s, a, c, e_mf, u_mf, h_mf), 0.0, e_mf)
-        u_p = one_s - e_p
-        t_p = math.log(u_p)
-        h_p = 1.0 - e_p
+        t_p, u_p, e_p, h_p = _from_e(e_p, s)
     else:
         k = _constants(s, a)  # the closed form's (the e region needs none)
         log_one_s = k[0]
@@ -506,20 +502,16 @@ def _solve_one(s, a, mass_bar):
         # the peak: P < 0 on the deep side
         t_sw = log_one_s + _LOG_SWITCH
         u_sw = one_s - e_sw
-        p_sw = _peak_residual(t_sw, u_sw, e_sw, 1.0 - e_sw, v_sw, s, a, c)[0]
+        p_sw = _peak_residual(u_sw, e_sw, 1.0 - e_sw, v_sw, a, c)[0]
         if p_sw < 0.0:
             e_p, v_p = _peak_e(s, a, c, min(_SHALLOW_PEAK * e_mf, 0.9 * e_sw), 0.0, e_sw)
-            u_p = one_s - e_p
-            t_p = math.log(u_p)
-            h_p = 1.0 - e_p
+            t_p, u_p, e_p, h_p = _from_e(e_p, s)
         else:
             # one Halley step on P from the root, where v = 0 (error < 3 %)
-            p, dp, d2p = _peak_residual(t_mf, u_mf, e_mf, h_mf, 0.0, s, a, c)
+            p, dp, d2p = _peak_residual(u_mf, e_mf, h_mf, 0.0, a, c)
             t0 = min(max(t_mf + _halley_delta(p, dp, d2p), t_mf), t_sw)
             t_p, v_p = _peak_t(s, a, c, k, t0, t_mf, t_sw, t_mf)
-            u_p = math.exp(t_p)
-            e_p = one_s - u_p
-            h_p = s + u_p
+            t_p, u_p, e_p, h_p = _from_t(t_p, s)
     q = _q(e_p, h_p, a)
     if u_p >= 2.2250738585072014e-308:
         force = lift_scale * q * q * v_p / u_p

@@ -41,6 +41,14 @@ def check_range(name, value, low=None, high=None, *, low_open=True, high_open=Tr
     return arr
 
 
+_SCALAR_TYPES = (float, int, np.floating, np.integer)
+
+
+def is_scalar(x):
+    """True for a 0-d input; isinstance first, as np.ndim costs ~1 us (per-trial calls)."""
+    return isinstance(x, _SCALAR_TYPES) or np.ndim(x) == 0
+
+
 def check_scalar(name, value, low=None, high=None, *, low_open=True, high_open=True, unit=""):
     """Scalar twin of check_range without numpy overhead (per-trial calls)."""
     x = float(value)

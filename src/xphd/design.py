@@ -12,7 +12,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from . import _kernels
-from ._validate import check_range, check_scalar
+from ._validate import check_range, check_scalar, is_scalar
 from .impact import solve_impact
 
 __all__ = [
@@ -217,7 +217,7 @@ def evaluate_design(*, sigma0, thickness, fibre_diameter, mass, radius, velocity
     DesignResult
         See its attributes for units.  Scalars in, numpy scalars out.
     """
-    scalar = all(np.ndim(x) == 0 for x in (sigma0, thickness, fibre_diameter, mass, radius,
+    scalar = all(is_scalar(x) for x in (sigma0, thickness, fibre_diameter, mass, radius,
                                            velocity, viscosity, kozeny_k, alpha_bar,
                                            fibre_density, liquid_density))
     args = _check_design(sigma0, thickness, fibre_diameter, mass, radius, velocity,

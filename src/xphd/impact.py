@@ -4,7 +4,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _kernels
-from ._validate import MODEL_DOMAIN, check_range, check_scalar, flat_broadcast
+from ._validate import MODEL_DOMAIN, check_range, check_scalar, flat_broadcast, is_scalar
 
 __all__ = ["ImpactSolution", "solve_impact", "MODEL_DOMAIN"]
 
@@ -33,14 +33,6 @@ class ImpactSolution:
     h_peak: np.ndarray
     force_peak: np.ndarray
     log_force_peak: np.ndarray
-
-
-_SCALAR_TYPES = (float, int, np.floating, np.integer)
-
-
-def _is_scalar(x):
-    # isinstance first: np.ndim costs ~1 us, a third of a single-design call
-    return isinstance(x, _SCALAR_TYPES) or np.ndim(x) == 0
 
 
 def _check_scalars(sigma0, alpha_bar, mass_bar):
@@ -80,7 +72,7 @@ def solve_impact(sigma0, alpha_bar, mass_bar):
     ValueError
         If an argument is NaN, infinite or outside its range.
     """
-    if _is_scalar(sigma0) and _is_scalar(alpha_bar) and _is_scalar(mass_bar):
+    if is_scalar(sigma0) and is_scalar(alpha_bar) and is_scalar(mass_bar):
         h_final, log_gap, h_peak, force, log_force = _kernels._solve_one(
             *_check_scalars(sigma0, alpha_bar, mass_bar))
         f64 = np.float64
