@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 import xphd
 from xphd import _kernels
+from conftest import _cases
 from mp_reference import reference
 
 FIELDS = ("h_final", "log_gap_final", "h_peak", "force_peak", "log_force_peak")
@@ -108,6 +109,53 @@ def test_hard_cases(cases):
             limit = max(1e-13, 4 * abs(float(ref["log_gap_final"])) * 2.2e-16) \
                 if name == "force_peak" else 1e-13
             assert err < limit, (name, err, case)
+
+
+def _fast_path_taken(s, a, m, table):
+    return _kernels._solve_fast(s, a, m, table)[0]
+
+
+def _iterative(s, a, m):
+    h_mf, t_mf, h_p, _, force, log_force = _kernels._solve_iterative(s, a, m)
+    return h_mf, t_mf, h_p, force, log_force
+
+
+def test_fast_path_agrees_with_the_iterations():
+    # the tabulated guesses and the certified fifth-order steps against the
+    # bracketed iterations from free guesses (both ~1e-15 from mpmath)
+    cases = _cases(20000, 11)
+    table = _kernels.guess_table()
+    taken = np.mean([_fast_path_taken(*case, table) for case in cases])
+    assert taken > 0.99  # the table covers the model's domain
+    s, a, m = (np.array(x) for x in zip(*cases))
+    sol = xphd.solve_impact(s, a, m)
+    for i, case in enumerate(cases):
+        for name, want in zip(FIELDS, _iterative(*case)):
+            err = _rel_error(name, float(getattr(sol, name)[i]), want)
+            assert err < (1e-12 if name == "force_peak" else 2e-14), (name, err, case)
+
+
+# Outside the guess table (sigma0 beyond 0.0037..0.98, alpha_bar/sigma0 above
+# ~4900, ln(1/c) beyond -32..22) the iterations start from their own guesses.
+OUTSIDE_TABLE = [
+    (0.003, 2.0, 1e-3),
+    (0.985, 1.0, 10.0),
+    (0.002, 10.0, 1e-4),
+    (0.3, 0.5, 1e-15),
+    (0.5, 3.0, 1e12),
+]
+
+
+def test_outside_the_guess_table():
+    table = _kernels.guess_table()
+    s, a, m = (np.array(x) for x in zip(*OUTSIDE_TABLE))
+    sol = xphd.solve_impact(s, a, m)
+    for i, case in enumerate(OUTSIDE_TABLE):
+        assert not _fast_path_taken(*case, table), case
+        ref = reference(*case)
+        for name in FIELDS:
+            err = _rel_error(name, float(getattr(sol, name)[i]), ref[name])
+            assert err < 1e-13, (name, err, case)
 
 
 @numba.njit(parallel=True)

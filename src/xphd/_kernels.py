@@ -457,9 +457,23 @@ def _peak_guess_e(s, a, c, e_mf, u_mf, h_mf):
     return min(max(e_mf + delta, 0.5 * _SHALLOW_PEAK * e_mf), e_mf)
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _peak_force(lift_scale, q, v, u, t):
+    """F_S = C q^2 v / u (18) and its logarithm, also where u is subnormal or 0."""
+    if u >= 2.2250738585072014e-308:
+        force = lift_scale * q * q * v / u
+    else:  # a subnormal gap has lost bits: divide by u 2^600, rebuilt from t
+        force = lift_scale * q * q * v / math.exp(t + _LOG_2_600) * 2.0**600
+    if 0.0 < force < math.inf:
+        return force, math.log(force)
+    # the force is past the double range: add the logarithms
+    return force, math.log(lift_scale) + 2.0 * math.log(q) - t + math.log(v)
+
+
 @njit(cache=True, error_model="numpy")
-def _solve_one(s, a, mass_bar):
-    """H_mf, ln(H_mf - s), H_m at peak, peak F_S, ln(peak F_S) for one point."""
+def _solve_iterative(s, a, mass_bar):
+    """The bracketed iterations from free guesses, for any point:
+    H_mf, ln(H_mf - s), H_m at peak, ln(H_m - s) at peak, peak F_S, ln(peak F_S)."""
     one_s = 1.0 - s
     lift_scale = math.pi * s * s / (2.0 * one_s * one_s)  # C of (14)
     c = lift_scale / mass_bar
@@ -512,24 +526,312 @@ def _solve_one(s, a, mass_bar):
             t0 = min(max(t_mf + _halley_delta(p, dp, d2p), t_mf), t_sw)
             t_p, v_p = _peak_t(s, a, c, k, t0, t_mf, t_sw, t_mf)
             t_p, u_p, e_p, h_p = _from_t(t_p, s)
-    q = _q(e_p, h_p, a)
-    if u_p >= 2.2250738585072014e-308:
-        force = lift_scale * q * q * v_p / u_p
-    else:  # a subnormal gap has lost bits: divide by u 2^600, rebuilt from t
-        force = lift_scale * q * q * v_p / math.exp(t_p + _LOG_2_600) * 2.0**600
-    if 0.0 < force < math.inf:
-        log_force = math.log(force)
-    else:  # the force is past the double range: add the logarithms
-        log_force = math.log(lift_scale) + 2.0 * math.log(q) - t_p + math.log(v_p)
+    force, log_force = _peak_force(lift_scale, _q(e_p, h_p, a), v_p, u_p, t_p)
+    return h_mf, t_mf, h_p, t_p, force, log_force
+
+
+# --- the fast path: tabulated guesses and one fifth-order step -------------------
+#
+# A table over x1 = ln(s/(1 - s)), x2 = ln(1 + a/s) and x3 = ln(1/c) holds
+# ln tau_mf and ln(t_peak - t_mf), solved by _solve_iterative at its nodes;
+# 4-point Lagrange interpolation in each coordinate gives both to ~1e-5 on most
+# points.  From there one step of a fifth-order method (the reversed Taylor
+# series of the residual to fourth order; the derivatives of f are closed forms
+# in q) lands on the root to ~1e-15.  The step is kept only where the series
+# certifies it (below); any other point goes to _solve_iterative, so the table
+# decides the speed, never the result.
+
+GUESS_X1 = (-5.6, 4.0, 39)   # first node, 1/spacing, count: sigma0 0.0037..0.98
+GUESS_X2 = (0.0, 4.0, 35)    # alpha_bar/sigma0 up to ~6000
+GUESS_X3 = (-32.0, 2.0, 109)  # ln(1/c) -32..22
+_LN_HALF_PI = math.log(0.5 * math.pi)
+_LOG_D_FLOOR = -60.0  # ln(t_peak - t_mf) where the two coincide in doubles
+# a step eps is certified when |eps| <= _STEP_CERT * scale and the reversed
+# series' terms fall off as _SERIES_CERT^k: the neglected terms are then below
+# ~10 (_SERIES_CERT)^4 |eps| + (|eps|/scale)^5 scale, about 1e-15 scale
+_STEP_CERT = 1e-3
+_SERIES_CERT = 5e-4
+_FAST_STEPS = 2
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _jmul(x, y):
+    """Product of two truncated Taylor series (order 4)."""
+    return (x[0] * y[0],
+            x[0] * y[1] + x[1] * y[0],
+            x[0] * y[2] + x[1] * y[1] + x[2] * y[0],
+            x[0] * y[3] + x[1] * y[2] + x[2] * y[1] + x[3] * y[0],
+            x[0] * y[4] + x[1] * y[3] + x[2] * y[2] + x[3] * y[1] + x[4] * y[0])
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _jrecip(x):
+    """1/x of a truncated Taylor series: r_k = -(x_1 r_(k-1) + ... + x_k r_0)/x_0."""
+    r0 = 1.0 / x[0]
+    r1 = -r0 * (x[1] * r0)
+    r2 = -r0 * (x[1] * r1 + x[2] * r0)
+    r3 = -r0 * (x[1] * r2 + x[2] * r1 + x[3] * r0)
+    r4 = -r0 * (x[1] * r3 + x[2] * r2 + x[3] * r1 + x[4] * r0)
+    return (r0, r1, r2, r3, r4)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _jaxpy(alpha, x, y):
+    """alpha x + y."""
+    return (alpha * x[0] + y[0], alpha * x[1] + y[1], alpha * x[2] + y[2],
+            alpha * x[3] + y[3], alpha * x[4] + y[4])
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _jintegral(c, f0, g):
+    """1 + c F where F' = g and F(0) = f0 (the series of v = 1 + c f)."""
+    return (1.0 + c * f0, c * g[0], 0.5 * c * g[1], c * g[2] / 3.0, 0.25 * c * g[3])
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _jeval(x, d):
+    return x[0] + d * (x[1] + d * (x[2] + d * (x[3] + d * x[4])))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _reversed_step(r, scale):
+    """Root of r0 + r1 d + ... + r4 d^4 by the reversed series to eps^4 (eps = -r0/r1).
+
+    Returns d, whether it is certified (see _STEP_CERT) and whether it is at
+    least close enough for a second step.
+    """
+    inv = 1.0 / r[1]
+    eps = -r[0] * inv
+    b2 = r[2] * inv
+    b3 = r[3] * inv
+    b4 = r[4] * inv
+    x2 = abs(b2 * eps)
+    x3 = abs(b3 * eps * eps)
+    x4 = abs(b4 * eps * eps * eps)
+    d = eps * (1.0 + eps * (-b2 + eps * ((2.0 * b2 * b2 - b3)
+                                          + eps * (5.0 * b2 * (b3 - b2 * b2) - b4))))
+    c = _SERIES_CERT
+    certified = (abs(eps) <= _STEP_CERT * scale and x2 <= c and x3 <= c * c
+                 and x4 <= c * c * c)
+    close = x2 <= 0.1 and x3 <= 0.01 and x4 <= 1e-3
+    return d, certified, close
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _series_e(e0, s, a, c):
+    """Series in d of v = 1 + c f, u, q and dq/dH at e = e0 + d (the e region)."""
+    one_s = 1.0 - s
+    ih = _jrecip((1.0 - e0, -1.0, 0.0, 0.0, 0.0))
+    x = (e0, 1.0, 0.0, 0.0, 0.0)
+    u = (one_s - e0, -1.0, 0.0, 0.0, 0.0)
+    q = _jaxpy(a, _jmul(_jmul(x, x), ih), x)
+    q2 = _jmul(q, q)
+    dfde = _jmul(q2, _jrecip(u))  # -df/de
+    v = _jintegral(-c, -_f_quadrature_e(e0, s, a), dfde)
+    return v, u, q, q2, ih
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _series_tau(tau0, s, a, c, k):
+    """The same at tau = tau0 + d (the t region; f exact, tau = ln(1 - s) - t)."""
+    t, u0, e0, h0 = _from_tau(tau0, s, k[0])
+    u = (u0, -u0, 0.5 * u0, -u0 / 6.0, u0 / 24.0)
+    e = (e0, u0, -0.5 * u0, u0 / 6.0, -u0 / 24.0)
+    ih = _jrecip((h0, -u0, 0.5 * u0, -u0 / 6.0, u0 / 24.0))
+    q = _jaxpy(a, _jmul(_jmul(e, e), ih), e)
+    q2 = _jmul(q, q)
+    v = _jintegral(-c, -_f(t, u0, e0, h0, s, a, k), q2)  # df/dtau = -q^2
+    return v, u, q, q2, ih
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _peak_series(v, u, q, q2, ih, a, c):
+    """P = v (q - 2u q') - c q^3 (see _peak_residual) as a series, q' = dq/dH."""
+    dq = _jaxpy(-a, _jmul(ih, ih), (a - 1.0, 0.0, 0.0, 0.0, 0.0))
+    return _jaxpy(-c, _jmul(q2, q), _jmul(v, _jaxpy(-2.0, _jmul(u, dq), q)))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _cell(x, grid):
+    """First of the 4 nodes used at x (centred where it can be) and their
+    Lagrange weights; -1 outside the grid.  ``grid`` is (first node, 1/spacing,
+    count); multiplications only (the weights are guesses: rounding is free)."""
+    g = (x - grid[0]) * grid[1]
+    if not 0.0 <= g <= grid[2] - 1:
+        return -1, (0.0, 0.0, 0.0, 0.0)
+    i = min(max(int(g) - 1, 0), grid[2] - 4)
+    y = g - i  # in [0, 3]
+    y1, y2, y3 = y - 1.0, y - 2.0, y - 3.0
+    sixth = 1.0 / 6.0
+    return i, (-sixth * y1 * y2 * y3, 0.5 * y * y2 * y3, -0.5 * y * y1 * y3, sixth * y * y1 * y2)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _dot4(w, x0, x1, x2, x3):
+    # pairwise: the sums are the latency of the interpolation (no fastmath to reorder)
+    return (w[0] * x0 + w[1] * x1) + (w[2] * x2 + w[3] * x3)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _line(table, i, j, k, wk, out):
+    return _dot4(wk, table[i, j, k, out], table[i, j, k + 1, out],
+                 table[i, j, k + 2, out], table[i, j, k + 3, out])
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _plane(table, i, j, k, wj, wk, out):
+    return _dot4(wj, _line(table, i, j, k, wk, out), _line(table, i, j + 1, k, wk, out),
+                 _line(table, i, j + 2, k, wk, out), _line(table, i, j + 3, k, wk, out))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _tensor4(table, i, j, k, wi, wj, wk, out):
+    """Tensor-product interpolation of table[..., out] on the 4x4x4 nodes from (i, j, k)."""
+    return _dot4(wi, _plane(table, i, j, k, wj, wk, out), _plane(table, i + 1, j, k, wj, wk, out),
+                 _plane(table, i + 2, j, k, wj, wk, out), _plane(table, i + 3, j, k, wj, wk, out))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _guess(x1, x2, x3, table):
+    """Interpolated (ln tau_mf, ln(t_peak - t_mf)); NaN outside the table."""
+    i, wi = _cell(x1, GUESS_X1)
+    j, wj = _cell(x2, GUESS_X2)
+    k, wk = _cell(x3, GUESS_X3)
+    if i < 0 or j < 0 or k < 0:
+        return math.nan, math.nan
+    return (_tensor4(table, i, j, k, wi, wj, wk, 0), _tensor4(table, i, j, k, wi, wj, wk, 1))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _solve_fast(s, a, mass_bar, table):
+    """One point from the tabulated guesses; ok False where a step is not certified."""
+    nan = math.nan
+    log_s = math.log(s)
+    log_one_s = math.log1p(-s)
+    x1 = log_s - log_one_s
+    root, gap = _guess(x1, math.log1p(a / s), math.log(mass_bar) - _LN_HALF_PI - 2.0 * x1, table)
+    if not (root == root and gap == gap):
+        return False, nan, nan, nan, nan, nan, nan
+    one_s = 1.0 - s
+    lift_scale = math.pi * s * s / (2.0 * one_s * one_s)
+    c = lift_scale / mass_bar
+    e_sw = _QUADRATURE_LIMIT * one_s
+    tau_sw = -_LOG_SWITCH
+    tau = math.exp(root)
+    # the root
+    ok = False
+    if tau < tau_sw:
+        e = -one_s * math.expm1(-tau)
+        for _ in range(_FAST_STEPS):
+            v, u, q, q2, ih = _series_e(e, s, a, c)
+            d, ok, close = _reversed_step(v, e)
+            if not close:
+                break
+            e += d
+            if ok:
+                break
+        if not ok or not 0.0 < e <= e_sw:
+            return False, nan, nan, nan, nan, nan, nan
+        t_mf, u_mf, e_mf, h_mf = _from_e(e, s)
+        tau = log_one_s - t_mf
+    else:
+        k = _constants(s, a)
+        for _ in range(_FAST_STEPS):
+            v, u, q, q2, ih = _series_tau(tau, s, a, c, k)
+            d, ok, close = _reversed_step(v, tau)
+            if not close:
+                break
+            tau += d
+            if ok:
+                break
+        if not ok or not tau > 0.0:
+            return False, nan, nan, nan, nan, nan, nan
+        t_mf, u_mf, e_mf, h_mf = _from_tau(tau, s, log_one_s)
+    # the peak, at t_mf + exp(gap)
+    dist = math.exp(gap)
+    tau_p = tau - dist
+    ok = False
+    if tau_p < tau_sw:
+        e = -one_s * math.expm1(-tau_p)
+        for _ in range(_FAST_STEPS):
+            v, u, q, q2, ih = _series_e(e, s, a, c)
+            d, ok, close = _reversed_step(_peak_series(v, u, q, q2, ih, a, c),
+                                          min(e, e_mf - e))
+            if not close:
+                break
+            v_p = _jeval(v, d)
+            e += d
+            if ok:
+                break
+        if not ok or not 0.0 < e < e_mf:
+            return False, nan, nan, nan, nan, nan, nan
+        t_p, u_p, e_p, h_p = _from_e(e, s)
+    else:
+        k = _constants(s, a)
+        for _ in range(_FAST_STEPS):
+            v, u, q, q2, ih = _series_tau(tau_p, s, a, c, k)
+            # t_peak is wanted to ~1e-15 max(1, t_peak - t_mf), and tau_p relative
+            d, ok, close = _reversed_step(_peak_series(v, u, q, q2, ih, a, c),
+                                          min(tau_p, max(1.0, tau - tau_p)))
+            if not close:
+                break
+            v_p = _jeval(v, d)
+            tau_p += d
+            if ok:
+                break
+        if not ok or not 0.0 < tau_p < tau:
+            return False, nan, nan, nan, nan, nan, nan
+        t_p, u_p, e_p, h_p = _from_tau(tau_p, s, log_one_s)
+    force, log_force = _peak_force(lift_scale, _q(e_p, h_p, a), v_p, u_p, t_p)
+    return True, h_mf, t_mf, h_p, t_p, force, log_force
+
+
+@njit(cache=True, error_model="numpy")
+def _solve_one(s, a, mass_bar, table):
+    """H_mf, ln(H_mf - s), H_m at peak, peak F_S, ln(peak F_S) for one point."""
+    ok, h_mf, t_mf, h_p, t_p, force, log_force = _solve_fast(s, a, mass_bar, table)
+    if not ok:
+        h_mf, t_mf, h_p, t_p, force, log_force = _solve_iterative(s, a, mass_bar)
     return h_mf, t_mf, h_p, force, log_force
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def _solve_many(s, a, mass_bar, h_final, log_gap, h_peak, force, log_force):
+def _solve_many(s, a, mass_bar, table, h_final, log_gap, h_peak, force, log_force):
     for i in prange(s.size):
         h_final[i], log_gap[i], h_peak[i], force[i], log_force[i] = _solve_one(
-            s[i], a[i], mass_bar[i]
+            s[i], a[i], mass_bar[i], table
         )
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _tabulate(table):
+    """The guess table at its nodes, by _solve_iterative."""
+    n1, n2, n3 = table.shape[0], table.shape[1], table.shape[2]
+    for i in prange(n1):
+        x1 = GUESS_X1[0] + i / GUESS_X1[1]
+        s = 1.0 / (1.0 + math.exp(-x1))
+        log_one_s = math.log1p(-s)
+        lift_scale = math.pi * s * s / (2.0 * (1.0 - s) ** 2)
+        for j in range(n2):
+            a = math.expm1(GUESS_X2[0] + j / GUESS_X2[1]) * s
+            for k in range(n3):
+                mass_bar = lift_scale * math.exp(GUESS_X3[0] + k / GUESS_X3[1])
+                _, t_mf, _, t_p, _, _ = _solve_iterative(s, a, mass_bar)
+                table[i, j, k, 0] = math.log(log_one_s - t_mf)
+                dist = t_p - t_mf
+                table[i, j, k, 1] = math.log(dist) if dist > 0.0 else _LOG_D_FLOOR
+
+
+_GUESS_TABLE = []
+
+
+def guess_table():
+    """The guess table of the fast path (built on first use, ~0.1 s)."""
+    if not _GUESS_TABLE:
+        table = np.empty((GUESS_X1[2], GUESS_X2[2], GUESS_X3[2], 2))
+        _tabulate(table)
+        _GUESS_TABLE.append(table)
+    return _GUESS_TABLE[0]
 
 
 @njit(cache=True, parallel=True, error_model="numpy")

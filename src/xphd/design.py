@@ -335,7 +335,7 @@ def impact_history(*, sigma0, thickness, fibre_diameter, mass, radius, velocity,
     d, mbar, force_scale = _groups(df, k, m, w0, eta, r, h0)
     c_lift = math.pi * s * s / (2.0 * (1.0 - s) ** 2)
     c = c_lift / mbar
-    h_mf, t_mf, h_p, _, log_f_p = _kernels._solve_one(s, a, mbar)
+    h_mf, t_mf, h_p, _, log_f_p = _kernels._solve_one(s, a, mbar, _kernels.guess_table())
     t_top = math.log1p(-s)
     t_peak = math.log(h_p - s) if h_p > s else t_mf + 1.0
 

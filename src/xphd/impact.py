@@ -74,7 +74,7 @@ def solve_impact(sigma0, alpha_bar, mass_bar):
     """
     if is_scalar(sigma0) and is_scalar(alpha_bar) and is_scalar(mass_bar):
         h_final, log_gap, h_peak, force, log_force = _kernels._solve_one(
-            *_check_scalars(sigma0, alpha_bar, mass_bar))
+            *_check_scalars(sigma0, alpha_bar, mass_bar), _kernels.guess_table())
         f64 = np.float64
         return ImpactSolution(f64(h_final), f64(log_gap), f64(h_peak), f64(force),
                               f64(log_force))
@@ -83,6 +83,6 @@ def solve_impact(sigma0, alpha_bar, mass_bar):
     m = check_range("mass_bar", mass_bar, 0.0, None)
     shape, flat = flat_broadcast(s, a, m)
     outs = [np.empty(flat[0].size) for _ in range(5)]
-    _kernels._solve_many(*flat, *outs)
+    _kernels._solve_many(*flat, _kernels.guess_table(), *outs)
     return ImpactSolution(*(o.reshape(shape) for o in outs))
 
