@@ -17,6 +17,10 @@ closed form split at the pole, f = q(s)^2 ln(u/(1 - s)) + R(H), exact down to
 gaps far below the double range, or from Gauss-Legendre quadrature in t where
 that closed form cancels (large alpha_bar/sigma0 and H >> sigma0).
 
+Most points take a fast path (_solve_fast): interpolated guesses from a table
+and one certified fifth-order step each for the root and the peak.  The rest
+(outside the table, or where a step is not certified) take _solve_iterative:
+
 One evaluation of f at the switch tells in which region the root of
 v = w/w0 (H_mf) and the force peak lie, so each is solved in one variable with
 a fixed bracket.  The peak residual P is not monotone everywhere (it can have
