@@ -28,6 +28,7 @@ an extremum between the root and the top): a Halley step that points uphill
 or comes from a point where the quadratic model is untrustworthy is replaced
 by bisection, so the iteration cannot settle on an extremum of P.
 """
+import functools
 import math
 
 import numpy as np
@@ -545,9 +546,9 @@ def _solve_iterative(s, a, mass_bar):
 # certifies it (below); any other point goes to _solve_iterative, so the table
 # decides the speed, never the result.
 
-GUESS_X1 = (-5.6, 4.0, 39)   # first node, 1/spacing, count: sigma0 0.0037..0.98
-GUESS_X2 = (0.0, 4.0, 35)    # alpha_bar/sigma0 up to ~6000
-GUESS_X3 = (-32.0, 2.0, 109)  # ln(1/c) -32..22
+_GUESS_X1 = (-5.6, 4.0, 39)   # first node, 1/spacing, count: sigma0 0.0037..0.98
+_GUESS_X2 = (0.0, 4.0, 35)    # alpha_bar/sigma0 up to ~6000
+_GUESS_X3 = (-32.0, 2.0, 109)  # ln(1/c) -32..22
 _LN_HALF_PI = math.log(0.5 * math.pi)
 _LOG_D_FLOOR = -60.0  # ln(t_peak - t_mf) where the two coincide in doubles
 # a step eps is certified when |eps| <= _STEP_CERT * scale and the reversed
@@ -587,9 +588,10 @@ def _jaxpy(alpha, x, y):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _jintegral(c, f0, g):
-    """1 + c F where F' = g and F(0) = f0 (the series of v = 1 + c f)."""
-    return (1.0 + c * f0, c * g[0], 0.5 * c * g[1], c * g[2] / 3.0, 0.25 * c * g[3])
+def _v_series(c, f0, descent):
+    """Series of v = 1 + c f from f(0) = f0 and the series of -df/dx."""
+    return (1.0 + c * f0, -c * descent[0], -0.5 * c * descent[1], -c * descent[2] / 3.0,
+            -0.25 * c * descent[3])
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -630,8 +632,7 @@ def _series_e(e0, s, a, c):
     u = (one_s - e0, -1.0, 0.0, 0.0, 0.0)
     q = _jaxpy(a, _jmul(_jmul(x, x), ih), x)
     q2 = _jmul(q, q)
-    dfde = _jmul(q2, _jrecip(u))  # -df/de
-    v = _jintegral(-c, -_f_quadrature_e(e0, s, a), dfde)
+    v = _v_series(c, _f_quadrature_e(e0, s, a), _jmul(q2, _jrecip(u)))  # -df/de = q^2/u
     return v, u, q, q2, ih
 
 
@@ -644,7 +645,7 @@ def _series_tau(tau0, s, a, c, k):
     ih = _jrecip((h0, -u0, 0.5 * u0, -u0 / 6.0, u0 / 24.0))
     q = _jaxpy(a, _jmul(_jmul(e, e), ih), e)
     q2 = _jmul(q, q)
-    v = _jintegral(-c, -_f(t, u0, e0, h0, s, a, k), q2)  # df/dtau = -q^2
+    v = _v_series(c, _f(t, u0, e0, h0, s, a, k), q2)  # -df/dtau = q^2
     return v, u, q, q2, ih
 
 
@@ -698,93 +699,86 @@ def _tensor4(table, i, j, k, wi, wj, wk, out):
 @njit(cache=True, error_model="numpy", inline="always")
 def _guess(x1, x2, x3, table):
     """Interpolated (ln tau_mf, ln(t_peak - t_mf)); NaN outside the table."""
-    i, wi = _cell(x1, GUESS_X1)
-    j, wj = _cell(x2, GUESS_X2)
-    k, wk = _cell(x3, GUESS_X3)
+    i, wi = _cell(x1, _GUESS_X1)
+    j, wj = _cell(x2, _GUESS_X2)
+    k, wk = _cell(x3, _GUESS_X3)
     if i < 0 or j < 0 or k < 0:
         return math.nan, math.nan
     return (_tensor4(table, i, j, k, wi, wj, wk, 0), _tensor4(table, i, j, k, wi, wj, wk, 1))
+
+
+_NO_CONSTANTS = (math.nan,) * 8  # stands in for _constants where no tau series needs them
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _certified(x, x_root, s, a, c, k, in_e, peak):
+    """Up to _FAST_STEPS fifth-order steps from x on v = 0 (``peak`` False) or on
+    P = 0 below the root x_root, in e (``in_e``) or in tau.  Returns x, v at x
+    (the peak's; NaN for the root) and whether the last step was certified."""
+    ok = False
+    v_x = math.nan
+    for _ in range(_FAST_STEPS):
+        if in_e:
+            v, u, q, q2, ih = _series_e(x, s, a, c)
+        else:
+            v, u, q, q2, ih = _series_tau(x, s, a, c, k)
+        if peak:
+            # in tau, t_peak is wanted to ~1e-15 max(1, t_peak - t_mf), and tau_p relative
+            below = x_root - x
+            scale = min(x, below if in_e else max(1.0, below))
+            d, ok, close = _reversed_step(_peak_series(v, u, q, q2, ih, a, c), scale)
+        else:
+            d, ok, close = _reversed_step(v, x)
+        if not close:
+            break
+        if peak:
+            v_x = _jeval(v, d)
+        x += d
+        if ok:
+            break
+    return x, v_x, ok
 
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _solve_fast(s, a, mass_bar, table):
     """One point from the tabulated guesses; ok False where a step is not certified."""
     nan = math.nan
-    log_s = math.log(s)
+    failed = (False, nan, nan, nan, nan, nan, nan)
     log_one_s = math.log1p(-s)
-    x1 = log_s - log_one_s
+    x1 = math.log(s) - log_one_s
     root, gap = _guess(x1, math.log1p(a / s), math.log(mass_bar) - _LN_HALF_PI - 2.0 * x1, table)
     if not (root == root and gap == gap):
-        return False, nan, nan, nan, nan, nan, nan
+        return failed
     one_s = 1.0 - s
     lift_scale = math.pi * s * s / (2.0 * one_s * one_s)
     c = lift_scale / mass_bar
-    e_sw = _QUADRATURE_LIMIT * one_s
     tau_sw = -_LOG_SWITCH
     tau = math.exp(root)
-    # the root
-    ok = False
-    if tau < tau_sw:
-        e = -one_s * math.expm1(-tau)
-        for _ in range(_FAST_STEPS):
-            v, u, q, q2, ih = _series_e(e, s, a, c)
-            d, ok, close = _reversed_step(v, e)
-            if not close:
-                break
-            e += d
-            if ok:
-                break
-        if not ok or not 0.0 < e <= e_sw:
-            return False, nan, nan, nan, nan, nan, nan
+    # the root; when it lies in the e region, so does the peak (above it)
+    in_e = tau < tau_sw
+    k = _NO_CONSTANTS if in_e else _constants(s, a)
+    if in_e:
+        e, _, ok = _certified(-one_s * math.expm1(-tau), 0.0, s, a, c, k, True, False)
+        if not ok or not 0.0 < e <= _QUADRATURE_LIMIT * one_s:
+            return failed
         t_mf, u_mf, e_mf, h_mf = _from_e(e, s)
         tau = log_one_s - t_mf
     else:
-        k = _constants(s, a)
-        for _ in range(_FAST_STEPS):
-            v, u, q, q2, ih = _series_tau(tau, s, a, c, k)
-            d, ok, close = _reversed_step(v, tau)
-            if not close:
-                break
-            tau += d
-            if ok:
-                break
+        tau, _, ok = _certified(tau, 0.0, s, a, c, k, False, False)
         if not ok or not tau > 0.0:
-            return False, nan, nan, nan, nan, nan, nan
+            return failed
         t_mf, u_mf, e_mf, h_mf = _from_tau(tau, s, log_one_s)
     # the peak, at t_mf + exp(gap)
-    dist = math.exp(gap)
-    tau_p = tau - dist
-    ok = False
+    tau_p = tau - math.exp(gap)
     if tau_p < tau_sw:
-        e = -one_s * math.expm1(-tau_p)
-        for _ in range(_FAST_STEPS):
-            v, u, q, q2, ih = _series_e(e, s, a, c)
-            d, ok, close = _reversed_step(_peak_series(v, u, q, q2, ih, a, c),
-                                          min(e, e_mf - e))
-            if not close:
-                break
-            v_p = _jeval(v, d)
-            e += d
-            if ok:
-                break
+        e, v_p, ok = _certified(-one_s * math.expm1(-tau_p), e_mf, s, a, c, k, True, True)
         if not ok or not 0.0 < e < e_mf:
-            return False, nan, nan, nan, nan, nan, nan
+            return failed
         t_p, u_p, e_p, h_p = _from_e(e, s)
     else:
-        k = _constants(s, a)
-        for _ in range(_FAST_STEPS):
-            v, u, q, q2, ih = _series_tau(tau_p, s, a, c, k)
-            # t_peak is wanted to ~1e-15 max(1, t_peak - t_mf), and tau_p relative
-            d, ok, close = _reversed_step(_peak_series(v, u, q, q2, ih, a, c),
-                                          min(tau_p, max(1.0, tau - tau_p)))
-            if not close:
-                break
-            v_p = _jeval(v, d)
-            tau_p += d
-            if ok:
-                break
+        tau_p, v_p, ok = _certified(tau_p, tau, s, a, c, k, False, True)
         if not ok or not 0.0 < tau_p < tau:
-            return False, nan, nan, nan, nan, nan, nan
+            return failed
         t_p, u_p, e_p, h_p = _from_tau(tau_p, s, log_one_s)
     force, log_force = _peak_force(lift_scale, _q(e_p, h_p, a), v_p, u_p, t_p)
     return True, h_mf, t_mf, h_p, t_p, force, log_force
@@ -812,30 +806,26 @@ def _tabulate(table):
     """The guess table at its nodes, by _solve_iterative."""
     n1, n2, n3 = table.shape[0], table.shape[1], table.shape[2]
     for i in prange(n1):
-        x1 = GUESS_X1[0] + i / GUESS_X1[1]
+        x1 = _GUESS_X1[0] + i / _GUESS_X1[1]
         s = 1.0 / (1.0 + math.exp(-x1))
         log_one_s = math.log1p(-s)
         lift_scale = math.pi * s * s / (2.0 * (1.0 - s) ** 2)
         for j in range(n2):
-            a = math.expm1(GUESS_X2[0] + j / GUESS_X2[1]) * s
+            a = math.expm1(_GUESS_X2[0] + j / _GUESS_X2[1]) * s
             for k in range(n3):
-                mass_bar = lift_scale * math.exp(GUESS_X3[0] + k / GUESS_X3[1])
+                mass_bar = lift_scale * math.exp(_GUESS_X3[0] + k / _GUESS_X3[1])
                 _, t_mf, _, t_p, _, _ = _solve_iterative(s, a, mass_bar)
                 table[i, j, k, 0] = math.log(log_one_s - t_mf)
                 dist = t_p - t_mf
                 table[i, j, k, 1] = math.log(dist) if dist > 0.0 else _LOG_D_FLOOR
 
 
-_GUESS_TABLE = []
-
-
+@functools.cache
 def guess_table():
-    """The guess table of the fast path (built on first use, ~0.1 s)."""
-    if not _GUESS_TABLE:
-        table = np.empty((GUESS_X1[2], GUESS_X2[2], GUESS_X3[2], 2))
-        _tabulate(table)
-        _GUESS_TABLE.append(table)
-    return _GUESS_TABLE[0]
+    """The guess table of the fast path (built on first use, ~0.2 s)."""
+    table = np.empty((_GUESS_X1[2], _GUESS_X2[2], _GUESS_X3[2], 2))
+    _tabulate(table)
+    return table
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
