@@ -127,3 +127,35 @@ def test_lift_force_grows_with_compression_and_alpha(s, a, frac):
 def test_bad_input(call, word):
     with pytest.raises(ValueError, match=word):
         call()
+
+
+def _takes_t_quadrature(t, s, a):
+    """Whether f at t = ln(H - s) comes from the quadrature in t (the closed form cancels)."""
+    from xphd import _kernels
+
+    k = _kernels._constants(s, a)
+    t, u, e, h = _kernels._from_t(t, s)
+    if e <= _kernels._QUADRATURE_LIMIT * (1.0 - s):
+        return False
+    value, size = _kernels._f_closed_terms(t, u, e, h, k)
+    return size > _kernels._CANCELLATION_LIMIT * abs(value)
+
+
+def test_f_alpha_where_the_closed_form_cancels():
+    # panels in t plus the top in e (MODEL.md trap 2 territory: large alpha_bar/sigma0),
+    # up to the panel edges (tau = ln(1 - s) - t near integers), vs (18a) at 60 digits
+    rng = np.random.default_rng(5)
+    worst, count = 0.0, 0
+    while count < 150:
+        s = math.exp(rng.uniform(math.log(0.005), math.log(0.95)))
+        a = rng.uniform(0.0, 10.0) if count % 2 else rng.uniform(5.0, 10.0)
+        tau = rng.uniform(0.2, 6.0) if count % 3 else rng.integers(1, 6) + rng.uniform(-0.03, 0.03)
+        t = math.log1p(-s) - tau
+        if not _takes_t_quadrature(t, s, a):
+            continue
+        count += 1
+        got = xphd.f_alpha(s + math.exp(t), s, a)
+        with mp.workdps(60):
+            want = _f18a(mp.log(mp.mpf(s + math.exp(t)) - mp.mpf(s)), mp.mpf(s), mp.mpf(a))
+            worst = max(worst, float(abs(got - want) / abs(want)))
+    assert worst <= 5e-15

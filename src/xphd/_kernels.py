@@ -44,14 +44,21 @@ _GL8_NODES, _GL8_WEIGHTS = 0.5 * (1.0 + _GL8_X), 0.5 * _GL8_W
 _GL5_NODES, _GL5_WEIGHTS = 0.5 * (1.0 + _GL5_X), 0.5 * _GL5_W
 _QUADRATURE_LIMIT = 0.2
 _SHORT_QUADRATURE_LIMIT = 0.04
-# Gauss-Legendre rules for the integrand in t, whose only singularity (H = 0)
-# sits at Im t = pi: on a panel of length L the ellipse parameter is about
-# 2 pi/L + sqrt(1 + (2 pi/L)^2), so 6 nodes serve L <= 0.5, 8 nodes L <= 1 and
-# 10 nodes L <= 2 (error below 1e-16 each); longer intervals take panels.
-_T6_X, _T6_W = np.polynomial.legendre.leggauss(6)
-_T8_X, _T8_W = np.polynomial.legendre.leggauss(8)
-_T10_X, _T10_W = np.polynomial.legendre.leggauss(10)
-_T_PANEL = 2.0
+# Gauss-Legendre rules for the integrand in t = ln u, whose only singularity
+# (H = 0) sits at Im t = pi: on panels of length 2 the ellipse parameter is
+# pi + sqrt(1 + pi^2) = 6.4 and 10 nodes leave < 1e-16.  The panels start at the
+# point and have a fixed length, so their nodes are u exp(2p) C_j with constant
+# C_j: no exp per node.  They end within 1 of the top in t; the rest (a stroke
+# within (1 - s)(1 - e^(+-1)) of e = 0) is integrated in e with 14 nodes: the pole
+# (e = 1 - s) then lies on an ellipse of parameter >= 4.1 (4.1^-28 < 1e-17).
+_T_PANEL = 1.0
+_TP_X, _TP_W = np.polynomial.legendre.leggauss(8)
+_TP_SCALE, _TP_WEIGHTS = np.exp(0.5 * _T_PANEL * (1.0 + _TP_X)), 0.5 * _T_PANEL * _TP_W
+_T_STRIDE = math.exp(_T_PANEL)
+_GL16_X, _GL16_W = np.polynomial.legendre.leggauss(16)
+_GL16_NODES, _GL16_WEIGHTS = 0.5 * (1.0 + _GL16_X), 0.5 * _GL16_W
+# deeper than this in tau = ln(1 - s) - t, q(s + u)^2 = q(s)^2 to within u/s < 1e-250
+_T_DEEPEST = 600.0
 # the closed form is used while its terms exceed |f| by at most this factor
 _CANCELLATION_LIMIT = 64.0
 _LOG_2_600 = 600.0 * math.log(2.0)
@@ -74,63 +81,67 @@ def _dq(h, a):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _e_integral(e, s, a, nodes, weights):
+    """int_0^e eps^2 (1 + a eps/(1 - eps))^2 / (1 - s - eps) d eps by the rule given
+    (any sign of e).  q^2/u = [eps (H + a eps)]^2 / (H^2 u): pairs of nodes share a
+    division, (w1 n1 d2 + w2 n2 d1)/(d1 d2)."""
+    one_s = 1.0 - s
+    total = 0.0
+    for i in range(0, nodes.size - 1, 2):
+        eps1 = e * nodes[i]
+        eps2 = e * nodes[i + 1]
+        h1 = 1.0 - eps1
+        h2 = 1.0 - eps2
+        n1 = eps1 * (h1 + a * eps1)
+        n2 = eps2 * (h2 + a * eps2)
+        d1 = h1 * h1 * (one_s - eps1)
+        d2 = h2 * h2 * (one_s - eps2)
+        total += (weights[i] * (n1 * n1) * d2 + weights[i + 1] * (n2 * n2) * d1) / (d1 * d2)
+    if nodes.size % 2:
+        eps = e * nodes[-1]
+        h = 1.0 - eps
+        n = eps * (h + a * eps)
+        total += weights[-1] * (n * n) / (h * h * (one_s - eps))
+    return e * total
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _f_quadrature_e(e, s, a):
     """f = -int_0^e eps^2 (1 + a eps/(1 - eps))^2 / (1 - s - eps) d eps (18a)."""
+    if e <= _SHORT_QUADRATURE_LIMIT * (1.0 - s):
+        return -_e_integral(e, s, a, _GL5_NODES, _GL5_WEIGHTS)
+    return -_e_integral(e, s, a, _GL8_NODES, _GL8_WEIGHTS)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _f_quadrature_t(tau, u, s, a):
+    """f = -int_t^ln(1-s) q(s + exp(t'))^2 dt' (18a in the gap's logarithm), at
+    tau = ln(1 - s) - t, u = exp(t): panels in t from the point, the rest in e."""
     one_s = 1.0 - s
-    if e <= _SHORT_QUADRATURE_LIMIT * one_s:
-        nodes, weights = _GL5_NODES, _GL5_WEIGHTS
-    else:
-        nodes, weights = _GL8_NODES, _GL8_WEIGHTS
+    deep = 0.0
+    if tau > _T_DEEPEST:
+        q_s = one_s * (a + (1.0 - a) * s) / s
+        deep = q_s * q_s * (tau - _T_DEEPEST)
+        tau = _T_DEEPEST
+        u = one_s * math.exp(-_T_DEEPEST)
     total = 0.0
-    for i in range(nodes.size):
-        eps = e * nodes[i]
-        h = 1.0 - eps
-        # q^2/(1 - s - eps) with q = eps (h + a eps)/h: one division
-        qh = eps * (h + a * eps)
-        total += weights[i] * qh * qh / (h * h * (one_s - eps))
-    return -e * total
-
-
-# the positive halves of the symmetric rules: u = exp(mid +- half y) needs
-# one exp per node pair, and panels of equal width step the midpoint by exp(width)
-_T6_Y, _T6_V = _T6_X[3:], _T6_W[3:]
-_T8_Y, _T8_V = _T8_X[4:], _T8_W[4:]
-_T10_Y, _T10_V = _T10_X[5:], _T10_W[5:]
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _q2_at_gap(u, s, a):
-    e = (1.0 - s) - u
-    q = _q(e, s + u, a)
-    return q * q
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _f_quadrature_t(t, s, a):
-    """f = -int_t^ln(1-s) q(s + exp(tau))^2 d tau (18a in the gap's logarithm)."""
-    length = math.log1p(-s) - t
-    panels = 1
-    if length <= 0.5:
-        ys, ws = _T6_Y, _T6_V
-    elif length <= 1.0:
-        ys, ws = _T8_Y, _T8_V
-    else:
-        ys, ws = _T10_Y, _T10_V
-        panels = int(math.ceil(length / _T_PANEL))
-    half = 0.5 * length / panels
-    mid0 = math.exp(t + half)
-    stride = math.exp(2.0 * half)
-    total = 0.0
-    for i in range(ys.size):
-        up = math.exp(half * ys[i])
-        down = 1.0 / up
-        mid = mid0
-        pair = 0.0
-        for _ in range(panels):
-            pair += _q2_at_gap(mid * up, s, a) + _q2_at_gap(mid * down, s, a)
-            mid *= stride
-        total += ws[i] * pair
-    return -half * total
+    base = u
+    for _ in range(int(tau / _T_PANEL)):
+        # q^2 = [e (H + a e)]^2 / H^2, two nodes per division
+        for j in range(0, _TP_SCALE.size, 2):
+            u1 = base * _TP_SCALE[j]
+            u2 = base * _TP_SCALE[j + 1]
+            e1 = one_s - u1
+            e2 = one_s - u2
+            h1 = s + u1
+            h2 = s + u2
+            n1 = e1 * (h1 + a * e1) * h2
+            n2 = e2 * (h2 + a * e2) * h1
+            d = h1 * h2
+            total += (_TP_WEIGHTS[j] * (n1 * n1) + _TP_WEIGHTS[j + 1] * (n2 * n2)) / (d * d)
+        base *= _T_STRIDE
+    # from the panels' top (gap base) to the top of the layer, in e
+    return -(deep + total + _e_integral(one_s - base, s, a, _GL16_NODES, _GL16_WEIGHTS))
 
 
 # Gauss-Legendre rule for R(sigma0) where its closed form cancels (sigma0 >~ 0.45
@@ -211,7 +222,7 @@ def _f(t, u, e, h, s, a, k):
     value, size = _f_closed_terms(t, u, e, h, k)
     if size <= _CANCELLATION_LIMIT * abs(value):
         return value
-    return _f_quadrature_t(t, s, a)
+    return _f_quadrature_t(k[0] - t, u, s, a)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -624,16 +635,42 @@ def _reversed_step(r, scale):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _jsqr(x):
+    """Square of a truncated Taylor series."""
+    return (x[0] * x[0], 2.0 * (x[0] * x[1]), 2.0 * (x[0] * x[2]) + x[1] * x[1],
+            2.0 * (x[0] * x[3] + x[1] * x[2]), 2.0 * (x[0] * x[4] + x[1] * x[3]) + x[2] * x[2])
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _geometric(r):
+    """Series of 1/(x0 - d) = sum r^(k+1) d^k, r = 1/x0, and r^6."""
+    r2 = r * r
+    r4 = r2 * r2
+    return (r, r2, r2 * r, r4, r4 * r), r4 * r2
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _series_e(e0, s, a, c):
-    """Series in d of v = 1 + c f, u, q and dq/dH at e = e0 + d (the e region)."""
-    one_s = 1.0 - s
-    ih = _jrecip((1.0 - e0, -1.0, 0.0, 0.0, 0.0))
-    x = (e0, 1.0, 0.0, 0.0, 0.0)
-    u = (one_s - e0, -1.0, 0.0, 0.0, 0.0)
-    q = _jaxpy(a, _jmul(_jmul(x, x), ih), x)
-    q2 = _jmul(q, q)
-    v = _v_series(c, _f_quadrature_e(e0, s, a), _jmul(q2, _jrecip(u)))  # -df/de = q^2/u
-    return v, u, q, q2, ih
+    """Series in d of v = 1 + c f, q, q^2 and q - 2u dq/dH at e = e0 + d (the e region).
+
+    With H = 1 - e, q = (1 - a) e - a + a/H: its Taylor coefficients beyond the
+    first are a/H^(k+1); 1/u is geometric too, so only q^2 and q^2/u need products.
+    """
+    u0 = (1.0 - s) - e0
+    ih, ih6 = _geometric(1.0 / (1.0 - e0))
+    iu, _ = _geometric(1.0 / u0)
+    r = ih[0]
+    # q and dq/de without cancellation: 1/H^2 - 1 = e (2 - e)/H^2
+    q = (e0 * (1.0 + a * e0 * r), 1.0 + a * e0 * (2.0 - e0) * ih[1], a * ih[2], a * ih[3],
+         a * ih[4])
+    q2 = _jsqr(q)
+    v = _v_series(c, _f_quadrature_e(e0, s, a), _jmul(q2, iu))  # -df/de = q^2/u
+    # dq/de = -dq/dH as a series; u = u0 - d
+    dq = (q[1], 2.0 * q[2], 3.0 * q[3], 4.0 * q[4], 5.0 * a * ih6)
+    bracket = (q[0] + 2.0 * u0 * dq[0], q[1] + 2.0 * (u0 * dq[1] - dq[0]),
+               q[2] + 2.0 * (u0 * dq[2] - dq[1]), q[3] + 2.0 * (u0 * dq[3] - dq[2]),
+               q[4] + 2.0 * (u0 * dq[4] - dq[3]))
+    return v, q, q2, bracket
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -641,19 +678,23 @@ def _series_tau(tau0, s, a, c, k):
     """The same at tau = tau0 + d (the t region; f exact, tau = ln(1 - s) - t)."""
     t, u0, e0, h0 = _from_tau(tau0, s, k[0])
     u = (u0, -u0, 0.5 * u0, -u0 / 6.0, u0 / 24.0)
-    e = (e0, u0, -0.5 * u0, u0 / 6.0, -u0 / 24.0)
-    ih = _jrecip((h0, -u0, 0.5 * u0, -u0 / 6.0, u0 / 24.0))
-    q = _jaxpy(a, _jmul(_jmul(e, e), ih), e)
-    q2 = _jmul(q, q)
+    ih = _jrecip((h0, -u0, 0.5 * u0, -u0 / 6.0, u0 / 24.0))  # H = s + u
+    # q = (1 - a) e - a + a/H; its value and first coefficient without cancellation
+    # (dq/dtau = u (1 + a (1/H^2 - 1)), 1/H^2 - 1 = e (1 + H)/H^2); the higher
+    # coefficients only shape the step's corrections
+    gamma = 1.0 - a
+    q = (e0 * (1.0 + a * e0 * ih[0]), u0 * (1.0 + a * e0 * (1.0 + h0) * ih[0] * ih[0]),
+         -gamma * u[2] + a * ih[2], -gamma * u[3] + a * ih[3], -gamma * u[4] + a * ih[4])
+    q2 = _jsqr(q)
     v = _v_series(c, _f(t, u0, e0, h0, s, a, k), q2)  # -df/dtau = q^2
-    return v, u, q, q2, ih
+    dq = _jaxpy(-a, _jsqr(ih), (-gamma, 0.0, 0.0, 0.0, 0.0))  # dq/dH = -a/H^2 - (1 - a)
+    return v, q, q2, _jaxpy(-2.0, _jmul(u, dq), q)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _peak_series(v, u, q, q2, ih, a, c):
+def _peak_series(v, q, q2, bracket, c):
     """P = v (q - 2u q') - c q^3 (see _peak_residual) as a series, q' = dq/dH."""
-    dq = _jaxpy(-a, _jmul(ih, ih), (a - 1.0, 0.0, 0.0, 0.0, 0.0))
-    return _jaxpy(-c, _jmul(q2, q), _jmul(v, _jaxpy(-2.0, _jmul(u, dq), q)))
+    return _jaxpy(-c, _jmul(q2, q), _jmul(v, bracket))
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -719,14 +760,14 @@ def _certified(x, x_root, s, a, c, k, in_e, peak):
     v_x = math.nan
     for _ in range(_FAST_STEPS):
         if in_e:
-            v, u, q, q2, ih = _series_e(x, s, a, c)
+            v, q, q2, bracket = _series_e(x, s, a, c)
         else:
-            v, u, q, q2, ih = _series_tau(x, s, a, c, k)
+            v, q, q2, bracket = _series_tau(x, s, a, c, k)
         if peak:
             # in tau, t_peak is wanted to ~1e-15 max(1, t_peak - t_mf), and tau_p relative
             below = x_root - x
             scale = min(x, below if in_e else max(1.0, below))
-            d, ok, close = _reversed_step(_peak_series(v, u, q, q2, ih, a, c), scale)
+            d, ok, close = _reversed_step(_peak_series(v, q, q2, bracket, c), scale)
         else:
             d, ok, close = _reversed_step(v, x)
         if not close:
