@@ -478,11 +478,12 @@ def _peak_force(lift_scale, q, v, u, t):
     """F_S = C q^2 v / u (18) and its logarithm, also where u is subnormal or 0."""
     if u >= 2.2250738585072014e-308:
         force = lift_scale * q * q * v / u
-    else:  # a subnormal gap has lost bits: divide by u 2^600, rebuilt from t
+    else:  # a subnormal gap has lost bits: divide by u 2^600, rebuilt from t (never NaN here)
         force = lift_scale * q * q * v / math.exp(t + _LOG_2_600) * 2.0**600
     if 0.0 < force < math.inf:
         return force, math.log(force)
-    # the force is past the double range: add the logarithms
+    # the force is past the double range: add the logarithms (t NaN: not yet known)
+    t = t if t == t else math.log(u)
     return force, math.log(lift_scale) + 2.0 * math.log(q) - t + math.log(v)
 
 
@@ -670,7 +671,7 @@ def _series_e(e0, s, a, c):
     bracket = (q[0] + 2.0 * u0 * dq[0], q[1] + 2.0 * (u0 * dq[1] - dq[0]),
                q[2] + 2.0 * (u0 * dq[2] - dq[1]), q[3] + 2.0 * (u0 * dq[3] - dq[2]),
                q[4] + 2.0 * (u0 * dq[4] - dq[3]))
-    return v, q, q2, bracket
+    return v, q, q2, bracket, u0, e0
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -688,7 +689,7 @@ def _series_tau(tau0, s, a, c, k):
     q2 = _jsqr(q)
     v = _v_series(c, _f(t, u0, e0, h0, s, a, k), q2)  # -df/dtau = q^2
     dq = _jaxpy(-a, _jsqr(ih), (-gamma, 0.0, 0.0, 0.0, 0.0))  # dq/dH = -a/H^2 - (1 - a)
-    return v, q, q2, _jaxpy(-2.0, _jmul(u, dq), q)
+    return v, q, q2, _jaxpy(-2.0, _jmul(u, dq), q), u0, e0
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -755,14 +756,15 @@ _NO_CONSTANTS = (math.nan,) * 8  # stands in for _constants where no tau series 
 def _certified(x, x_root, s, a, c, k, in_e, peak):
     """Up to _FAST_STEPS fifth-order steps from x on v = 0 (``peak`` False) or on
     P = 0 below the root x_root, in e (``in_e``) or in tau.  Returns x, v at x
-    (the peak's; NaN for the root) and whether the last step was certified."""
+    (the peak's; NaN for the root), whether the last step was certified, and
+    u, e and the step d of the last step (the state at x is that state moved by d)."""
     ok = False
-    v_x = math.nan
+    v_x = u = e = d = math.nan
     for _ in range(_FAST_STEPS):
         if in_e:
-            v, q, q2, bracket = _series_e(x, s, a, c)
+            v, q, q2, bracket, u, e = _series_e(x, s, a, c)
         else:
-            v, q, q2, bracket = _series_tau(x, s, a, c, k)
+            v, q, q2, bracket, u, e = _series_tau(x, s, a, c, k)
         if peak:
             # in tau, t_peak is wanted to ~1e-15 max(1, t_peak - t_mf), and tau_p relative
             below = x_root - x
@@ -777,7 +779,19 @@ def _certified(x, x_root, s, a, c, k, in_e, peak):
         x += d
         if ok:
             break
-    return x, v_x, ok
+    return x, v_x, ok, u, e, d
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _moved_tau_state(u0, e0, d, s):
+    """u, e and H at tau0 + d from those at tau0: u = u0 exp(-d), no exp for small d."""
+    if abs(d) < 1e-3:  # -expm1(-d) by its series (error < d^6/720 relative)
+        em = d * (1.0 - d * (0.5 - d * (1.0 / 6.0 - d * (1.0 / 24.0 - d / 120.0))))
+    else:
+        em = -math.expm1(-d)
+    u = u0 - u0 * em
+    e = e0 + u0 * em
+    return u, e, s + u if u < e else 1.0 - e
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -794,33 +808,46 @@ def _solve_fast(s, a, mass_bar, table):
     lift_scale = math.pi * s * s / (2.0 * one_s * one_s)
     c = lift_scale / mass_bar
     tau_sw = -_LOG_SWITCH
+    # the root and the peak from their guesses, independently (the processor
+    # overlaps the two chains); the root only scales the peak's certificate.
+    # When the root lies in the e region, so does the peak (above it)
     tau = math.exp(root)
-    # the root; when it lies in the e region, so does the peak (above it)
+    tau_p = tau - math.exp(gap)
     in_e = tau < tau_sw
     k = _NO_CONSTANTS if in_e else _constants(s, a)
     if in_e:
-        e, _, ok = _certified(-one_s * math.expm1(-tau), 0.0, s, a, c, k, True, False)
-        if not ok or not 0.0 < e <= _QUADRATURE_LIMIT * one_s:
+        e_guess = -one_s * math.expm1(-tau)
+        e_mf, _, ok, _, _, _ = _certified(e_guess, 0.0, s, a, c, k, True, False)
+    else:
+        tau, _, ok, u_mf, e_mf, d = _certified(tau, 0.0, s, a, c, k, False, False)
+    peak_in_e = tau_p < tau_sw
+    if peak_in_e:
+        e_root = e_guess if in_e else -one_s * math.expm1(-tau)
+        e_p, v_p, ok_p, _, _, _ = _certified(-one_s * math.expm1(-tau_p), e_root, s, a, c, k,
+                                             True, True)
+    else:
+        tau_p, v_p, ok_p, u_p, e_p, d_p = _certified(tau_p, tau, s, a, c, k, False, True)
+    if not (ok and ok_p):
+        return failed
+    if in_e:
+        if not 0.0 < e_mf <= _QUADRATURE_LIMIT * one_s:
             return failed
-        t_mf, u_mf, e_mf, h_mf = _from_e(e, s)
+        t_mf, u_mf, e_mf, h_mf = _from_e(e_mf, s)
         tau = log_one_s - t_mf
     else:
-        tau, _, ok = _certified(tau, 0.0, s, a, c, k, False, False)
-        if not ok or not tau > 0.0:
+        if not tau > 0.0:
             return failed
-        t_mf, u_mf, e_mf, h_mf = _from_tau(tau, s, log_one_s)
-    # the peak, at t_mf + exp(gap)
-    tau_p = tau - math.exp(gap)
-    if tau_p < tau_sw:
-        e, v_p, ok = _certified(-one_s * math.expm1(-tau_p), e_mf, s, a, c, k, True, True)
-        if not ok or not 0.0 < e < e_mf:
+        t_mf = log_one_s - tau
+        u_mf, e_mf, h_mf = _moved_tau_state(u_mf, e_mf, d, s)
+    if peak_in_e:
+        if not 0.0 < e_p < e_mf:
             return failed
-        t_p, u_p, e_p, h_p = _from_e(e, s)
+        t_p, u_p, h_p = math.nan, one_s - e_p, 1.0 - e_p  # the force needs no t here
     else:
-        tau_p, v_p, ok = _certified(tau_p, tau, s, a, c, k, False, True)
-        if not ok or not 0.0 < tau_p < tau:
+        if not 0.0 < tau_p < tau:
             return failed
-        t_p, u_p, e_p, h_p = _from_tau(tau_p, s, log_one_s)
+        t_p = log_one_s - tau_p
+        u_p, e_p, h_p = _moved_tau_state(u_p, e_p, d_p, s)
     force, log_force = _peak_force(lift_scale, _q(e_p, h_p, a), v_p, u_p, t_p)
     return True, h_mf, t_mf, h_p, t_p, force, log_force
 
