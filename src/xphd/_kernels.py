@@ -569,6 +569,9 @@ _LOG_D_FLOOR = -60.0  # ln(t_peak - t_mf) where the two coincide in doubles
 _STEP_CERT = 1e-3
 _SERIES_CERT = 5e-4
 _FAST_STEPS = 2
+# where 1/(c q(s)^2) >= this (tau_mf >~ 15) closed forms guess better than the table
+# (the root to < 1e-4, the peak to < 2e-4 at the 99th percentile)
+_DEEP_GUESS = 15.0
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -700,7 +703,7 @@ def _peak_series(v, q, q2, bracket, c):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _cell(x, grid):
-    """First of the 4 nodes used at x (centred where it can be) and their
+    """First of the 4 nodes used at x (centred where it can be) and their cubic
     Lagrange weights; -1 outside the grid.  ``grid`` is (first node, 1/spacing,
     count); multiplications only (the weights are guesses: rounding is free)."""
     g = (x - grid[0]) * grid[1]
@@ -714,9 +717,25 @@ def _cell(x, grid):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _cell3(x, grid):
+    """The same for 3 nodes around the nearest one, quadratic weights."""
+    g = (x - grid[0]) * grid[1]
+    if not 0.0 <= g <= grid[2] - 1:
+        return -1, (0.0, 0.0, 0.0)
+    i = min(max(int(g + 0.5) - 1, 0), grid[2] - 3)
+    y = g - (i + 1)  # in [-1.5, 1.5], 0 at the middle node
+    return i, (0.5 * y * (y - 1.0), 1.0 - y * y, 0.5 * y * (y + 1.0))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _dot4(w, x0, x1, x2, x3):
     # pairwise: the sums are the latency of the interpolation (no fastmath to reorder)
     return (w[0] * x0 + w[1] * x1) + (w[2] * x2 + w[3] * x3)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _dot3(w, x0, x1, x2):
+    return (w[0] * x0 + w[1] * x1) + w[2] * x2
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -727,26 +746,28 @@ def _line(table, i, j, k, wk, out):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _plane(table, i, j, k, wj, wk, out):
-    return _dot4(wj, _line(table, i, j, k, wk, out), _line(table, i, j + 1, k, wk, out),
-                 _line(table, i, j + 2, k, wk, out), _line(table, i, j + 3, k, wk, out))
+    return _dot3(wj, _line(table, i, j, k, wk, out), _line(table, i, j + 1, k, wk, out),
+                 _line(table, i, j + 2, k, wk, out))
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _tensor4(table, i, j, k, wi, wj, wk, out):
-    """Tensor-product interpolation of table[..., out] on the 4x4x4 nodes from (i, j, k)."""
-    return _dot4(wi, _plane(table, i, j, k, wj, wk, out), _plane(table, i + 1, j, k, wj, wk, out),
-                 _plane(table, i + 2, j, k, wj, wk, out), _plane(table, i + 3, j, k, wj, wk, out))
+def _tensor(table, i, j, k, wi, wj, wk, out):
+    """Tensor-product interpolation of table[..., out] on the 3x3x4 nodes from (i, j, k)."""
+    return _dot3(wi, _plane(table, i, j, k, wj, wk, out), _plane(table, i + 1, j, k, wj, wk, out),
+                 _plane(table, i + 2, j, k, wj, wk, out))
 
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _guess(x1, x2, x3, table):
-    """Interpolated (ln tau_mf, ln(t_peak - t_mf)); NaN outside the table."""
-    i, wi = _cell(x1, _GUESS_X1)
-    j, wj = _cell(x2, _GUESS_X2)
+    """Interpolated (ln tau_mf, ln(t_peak - t_mf)); NaN outside the table.  Cubic in
+    x3 (the steep coordinate), quadratic in x1 and x2: 36 nodes instead of 64 cost
+    ~17 ns less than they lose in accuracy (a second step for a few %)."""
+    i, wi = _cell3(x1, _GUESS_X1)
+    j, wj = _cell3(x2, _GUESS_X2)
     k, wk = _cell(x3, _GUESS_X3)
     if i < 0 or j < 0 or k < 0:
         return math.nan, math.nan
-    return (_tensor4(table, i, j, k, wi, wj, wk, 0), _tensor4(table, i, j, k, wi, wj, wk, 1))
+    return (_tensor(table, i, j, k, wi, wj, wk, 0), _tensor(table, i, j, k, wi, wj, wk, 1))
 
 
 _NO_CONSTANTS = (math.nan,) * 8  # stands in for _constants where no tau series needs them
@@ -800,21 +821,30 @@ def _solve_fast(s, a, mass_bar, table):
     nan = math.nan
     failed = (False, nan, nan, nan, nan, nan, nan)
     log_one_s = math.log1p(-s)
-    x1 = math.log(s) - log_one_s
-    root, gap = _guess(x1, math.log1p(a / s), math.log(mass_bar) - _LN_HALF_PI - 2.0 * x1, table)
-    if not (root == root and gap == gap):
-        return failed
     one_s = 1.0 - s
     lift_scale = math.pi * s * s / (2.0 * one_s * one_s)
     c = lift_scale / mass_bar
     tau_sw = -_LOG_SWITCH
+    q_s = one_s * (a + (1.0 - a) * s) / s
+    if c * q_s * q_s * _DEEP_GUESS <= 1.0:
+        # deep down: tau_mf < (1/c + R(s))/q(s)^2, short by R(s) - R(H_mf) ~ u_mf,
+        # and the peak sits at t_mf + 1 + O(u/s) (v grows linearly above the root)
+        k = _constants(s, a)
+        tau = (1.0 / c + k[7]) / k[1]
+        tau_p = tau - 1.0
+    else:
+        x1 = math.log(s) - log_one_s
+        root, gap = _guess(x1, math.log1p(a / s), math.log(mass_bar) - _LN_HALF_PI - 2.0 * x1,
+                           table)
+        if not (root == root and gap == gap):
+            return failed
+        tau = math.exp(root)
+        tau_p = tau - math.exp(gap)
+        k = _NO_CONSTANTS if tau < tau_sw else _constants(s, a)
     # the root and the peak from their guesses, independently (the processor
     # overlaps the two chains); the root only scales the peak's certificate.
     # When the root lies in the e region, so does the peak (above it)
-    tau = math.exp(root)
-    tau_p = tau - math.exp(gap)
     in_e = tau < tau_sw
-    k = _NO_CONSTANTS if in_e else _constants(s, a)
     if in_e:
         e_guess = -one_s * math.expm1(-tau)
         e_mf, _, ok, _, _, _ = _certified(e_guess, 0.0, s, a, c, k, True, False)
