@@ -61,6 +61,9 @@ _GL16_NODES, _GL16_WEIGHTS = 0.5 * (1.0 + _GL16_X), 0.5 * _GL16_W
 _T_DEEPEST = 600.0
 # the closed form is used while its terms exceed |f| by at most this factor
 _CANCELLATION_LIMIT = 64.0
+# above the deep part (u >= s) and with alpha_bar/sigma0 above this, it almost never
+# passes that test: f goes straight to the quadrature
+_CANCELS_ABOVE = 4.0
 _LOG_2_600 = 600.0 * math.log(2.0)
 _MAX_ITER = 60
 # Halley's method converges cubically with a relative constant of order one:
@@ -219,6 +222,8 @@ def _f(t, u, e, h, s, a, k):
     """f (18a) at a state, to about 1e-14 relative wherever it is evaluated."""
     if e <= _QUADRATURE_LIMIT * (1.0 - s):
         return _f_quadrature_e(e, s, a)
+    if u >= s and a >= _CANCELS_ABOVE * s:  # the closed form would cancel (> 92 % of points)
+        return _f_quadrature_t(k[0] - t, u, s, a)
     value, size = _f_closed_terms(t, u, e, h, k)
     if size <= _CANCELLATION_LIMIT * abs(value):
         return value
