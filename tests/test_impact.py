@@ -136,22 +136,24 @@ def test_fast_path_agrees_with_the_iterations():
 
 
 # Outside the guess table (sigma0 beyond 0.0037..0.98, alpha_bar/sigma0 above
-# ~4900, ln(1/c) beyond -32..22) the iterations start from their own guesses.
+# ~4900, ln(1/c) beyond -32..22) the iterations start from their own guesses;
+# deep points (1/(c q(s)^2) >= 15) need no table: closed forms guess them.
 OUTSIDE_TABLE = [
     (0.003, 2.0, 1e-3),
     (0.985, 1.0, 10.0),
     (0.002, 10.0, 1e-4),
     (0.3, 0.5, 1e-15),
-    (0.5, 3.0, 1e12),
 ]
+DEEP_BEYOND_TABLE = [(0.5, 3.0, 1e12), (0.05, 0.0, 1e9)]
 
 
 def test_outside_the_guess_table():
     table = _kernels.guess_table()
-    s, a, m = (np.array(x) for x in zip(*OUTSIDE_TABLE))
+    cases = OUTSIDE_TABLE + DEEP_BEYOND_TABLE
+    s, a, m = (np.array(x) for x in zip(*cases))
     sol = xphd.solve_impact(s, a, m)
-    for i, case in enumerate(OUTSIDE_TABLE):
-        assert not _fast_path_taken(*case, table), case
+    for i, case in enumerate(cases):
+        assert _fast_path_taken(*case, table) == (case in DEEP_BEYOND_TABLE), case
         ref = reference(*case)
         for name in FIELDS:
             err = _rel_error(name, float(getattr(sol, name)[i]), ref[name])
