@@ -129,9 +129,10 @@ def main(argv=None):
     xphd.solve_impact(s[:10], a[:10], m[:10])  # compile / load cache
     threads = numba.get_num_threads()
     numba.set_num_threads(1)
-    one, sol = rate(lambda *x: xphd.solve_impact(*x), s, a, m, repeat=3)
+    # best of 7: this shared machine's timings wander by +-10 % between runs
+    one, sol = rate(lambda *x: xphd.solve_impact(*x), s, a, m, repeat=7)
     numba.set_num_threads(threads)
-    many, _ = rate(lambda *x: xphd.solve_impact(*x), s, a, m, repeat=3)
+    many, _ = rate(lambda *x: xphd.solve_impact(*x), s, a, m, repeat=7)
 
     n_pp, n_vec = args.per_point, args.vectorised
     pp, pp_res = rate(scipy_per_point, s[:n_pp], a[:n_pp], m[:n_pp])
@@ -164,7 +165,7 @@ def main(argv=None):
     tau = np.log1p(-s) - sol.log_gap_final
     numba.set_num_threads(1)
     for name, sel in region_masks(tau):
-        rate_sel, _ = rate(lambda *x: xphd.solve_impact(*x), s[sel], a[sel], m[sel], repeat=3)
+        rate_sel, _ = rate(lambda *x: xphd.solve_impact(*x), s[sel], a[sel], m[sel], repeat=7)
         print(f"| {name} | {sel.mean():.1%} | {1e9 / rate_sel:.0f} |")
     numba.set_num_threads(threads)
     imp, first, first_arr = first_call_seconds()

@@ -15,11 +15,13 @@ quadrature needs no transcendental function, so Halley steps in e cost a few
 divisions.  Below it (the t region) t resolves the gap and f comes from the
 closed form split at the pole, f = q(s)^2 ln(u/(1 - s)) + R(H), exact down to
 gaps far below the double range, or from Gauss-Legendre quadrature in t where
-that closed form cancels (large alpha_bar/sigma0 and H >> sigma0).
+that closed form cancels (large alpha_bar/sigma0 and H >> sigma0): panels of
+fixed length from the point (their nodes need no exp) and the rest in e.
 
-Most points take a fast path (_solve_fast): interpolated guesses from a table
-and one certified fifth-order step each for the root and the peak.  The rest
-(outside the table, or where a step is not certified) take _solve_iterative:
+Most points take a fast path (_solve_fast): guesses interpolated from a table
+(or, deep down, closed forms) and one certified fifth-order step each for the
+root and the peak.  The rest (outside the table, or where a step is not
+certified) take _solve_iterative:
 
 One evaluation of f at the switch tells in which region the root of
 v = w/w0 (H_mf) and the force peak lie, so each is solved in one variable with
@@ -556,8 +558,9 @@ def _solve_iterative(s, a, mass_bar):
 #
 # A table over x1 = ln(s/(1 - s)), x2 = ln(1 + a/s) and x3 = ln(1/c) holds
 # ln tau_mf and ln(t_peak - t_mf), solved by _solve_iterative at its nodes;
-# 4-point Lagrange interpolation in each coordinate gives both to ~1e-5 on most
-# points.  From there one step of a fifth-order method (the reversed Taylor
+# Lagrange interpolation (3 x 3 x 4 nodes) gives both to ~1e-4 on most points.
+# Deep down the deep bound and a gap of 1 guess better.  From there one step of
+# a fifth-order method (the reversed Taylor
 # series of the residual to fourth order; the derivatives of f are closed forms
 # in q) lands on the root to ~1e-15.  The step is kept only where the series
 # certifies it (below); any other point goes to _solve_iterative, so the table
