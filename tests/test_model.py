@@ -159,3 +159,17 @@ def test_f_alpha_where_the_closed_form_cancels():
             want = _f18a(mp.log(mp.mpf(s + math.exp(t)) - mp.mpf(s)), mp.mpf(s), mp.mpf(a))
             worst = max(worst, float(abs(got - want) / abs(want)))
     assert worst <= 5e-15
+
+
+@pytest.mark.parametrize("s", [0.004, 0.05, 0.3, 0.95])
+@pytest.mark.parametrize("a", [0.0, 2.0, 10.0])
+def test_quadrature_in_t_deep_down(s, a):
+    # the quadrature's deep tail (beyond tau = 45 the integrand is q(s)^2) and its
+    # many panels, against the pole-split closed form, exact there (no cancellation)
+    from xphd import _kernels
+
+    for tau in (30.0, 44.0, 46.0, 60.0, 599.0, 800.0):
+        t = math.log1p(-s) - tau
+        got = _kernels._f_quadrature_t(tau, math.exp(t), s, a)
+        want = _kernels._f_at_t(t, s, a)
+        assert abs(got - want) <= 3e-15 * abs(want), (tau, got, want)

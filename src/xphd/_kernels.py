@@ -59,8 +59,9 @@ _TP_SCALE, _TP_WEIGHTS = np.exp(0.5 * _T_PANEL * (1.0 + _TP_X)), 0.5 * _T_PANEL 
 _T_STRIDE = math.exp(_T_PANEL)
 _GL16_X, _GL16_W = np.polynomial.legendre.leggauss(16)
 _GL16_NODES, _GL16_WEIGHTS = 0.5 * (1.0 + _GL16_X), 0.5 * _GL16_W
-# deeper than this in tau = ln(1 - s) - t, q(s + u)^2 = q(s)^2 to within u/s < 1e-250
-_T_DEEPEST = 600.0
+# deeper than this in tau = ln(1 - s) - t the integrand is q(s)^2: the rest,
+# 2 q(s) q'(s) u, changes f by < 1e-18 (|q'/q| < 1/s); fewer panels, less rounding
+_T_DEEPEST = 45.0
 # the closed form is used while its terms exceed |f| by at most this factor
 _CANCELLATION_LIMIT = 64.0
 # above the deep part (u >= s) and with alpha_bar/sigma0 above this, it almost never
