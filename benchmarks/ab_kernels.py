@@ -1,0 +1,78 @@
+"""A/B timing of two versions of the kernels in one process.
+
+This machine's speed drifts by +-10 % within minutes, so two benchmark runs compare
+badly; loading both versions of ``xphd/_kernels.py`` side by side and alternating
+them does not suffer from that.  Each version keeps its own Numba cache (named by
+its file).  Also reports how far the outputs of B are from those of A.
+
+Run: ``python benchmarks/ab_kernels.py [--rev HEAD] [--points N] [B.py]``: A is the
+kernel file at git revision ``--rev`` (default HEAD), B the working copy (default
+src/xphd/_kernels.py) or the file given.
+"""
+import argparse
+import importlib.util
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numba
+import numpy as np
+
+from bench_solve_impact import random_points
+
+ROOT = Path(__file__).resolve().parents[1]
+KERNELS = "src/xphd/_kernels.py"
+
+
+def load(path, name):
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module  # Numba's cache pickles refer to the module by name
+    spec.loader.exec_module(module)
+    return module
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("b", nargs="?", default=str(ROOT / KERNELS))
+    parser.add_argument("--rev", default="HEAD")
+    parser.add_argument("--points", type=int, default=1_000_000)
+    parser.add_argument("--repeat", type=int, default=12)
+    args = parser.parse_args(argv)
+
+    old = subprocess.run(["git", "-C", str(ROOT), "show", f"{args.rev}:{KERNELS}"],
+                         check=True, capture_output=True, text=True).stdout
+    folder = Path(tempfile.gettempdir()) / "xphd_ab_kernels"
+    folder.mkdir(exist_ok=True)
+    a_file = folder / f"kernels_{args.rev.replace('~', '_').replace('/', '_')}.py"
+    b_file = folder / "kernels_b.py"
+    a_file.write_text(old)
+    b_file.write_text(Path(args.b).read_text())
+    kernels = [load(a_file, a_file.stem), load(b_file, b_file.stem)]
+
+    numba.set_num_threads(1)
+    s, a, m = random_points(args.points)
+    tables = [k.guess_table() for k in kernels]
+    outs = [[np.empty(s.size) for _ in range(5)] for _ in kernels]
+    best = [np.inf, np.inf]
+    for _ in range(args.repeat):
+        for i, (k, table, out) in enumerate(zip(kernels, tables, outs)):
+            t0 = time.perf_counter()
+            k._solve_many(s, a, m, table, *out)
+            best[i] = min(best[i], time.perf_counter() - t0)
+    ns = [1e9 * b / s.size for b in best]
+    print(f"A ({args.rev}) {ns[0]:.1f} ns/point, B ({args.b}) {ns[1]:.1f} ns/point, "
+          f"B/A {ns[1] / ns[0]:.3f}  (one thread, best of {args.repeat})")
+    names = ["h_final", "log_gap_final", "h_peak", "force_peak", "log_force_peak"]
+    for name, x, y in zip(names, outs[0], outs[1]):
+        scale = np.maximum(1.0, np.abs(x)) if name.startswith("log") else np.abs(x)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            diff = np.where(x == y, 0.0, np.abs(x - y) / scale)
+        print(f"  {name:15s} largest relative difference {np.nanmax(diff):.1e}, "
+              f"identical {np.mean(x == y):.1%}")
+
+
+if __name__ == "__main__":
+    main()
