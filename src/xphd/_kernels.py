@@ -47,12 +47,13 @@ _GL5_NODES, _GL5_WEIGHTS = 0.5 * (1.0 + _GL5_X), 0.5 * _GL5_W
 _QUADRATURE_LIMIT = 0.2
 _SHORT_QUADRATURE_LIMIT = 0.04
 # Gauss-Legendre rules for the integrand in t = ln u, whose only singularity
-# (H = 0) sits at Im t = pi: on panels of length 2 the ellipse parameter is
-# pi + sqrt(1 + pi^2) = 6.4 and 10 nodes leave < 1e-16.  The panels start at the
-# point and have a fixed length, so their nodes are u exp(2p) C_j with constant
-# C_j: no exp per node.  They end within 1 of the top in t; the rest (a stroke
-# within (1 - s)(1 - e^(+-1)) of e = 0) is integrated in e with 14 nodes: the pole
-# (e = 1 - s) then lies on an ellipse of parameter >= 4.1 (4.1^-28 < 1e-17).
+# (H = 0) sits at Im t = pi: on panels of length 1 the ellipse parameter is
+# 2 pi + sqrt(1 + 4 pi^2) = 12.6 and 8 nodes leave ~1e-17.  The panels start at
+# the point and have a fixed length, so their nodes are u exp(p) C_j with constant
+# C_j: no exp per node.  They stop short of the top by less than 1 in t; the rest,
+# a stroke below (1 - s)(1 - 1/e), is integrated in e with 16 nodes: the pole
+# (e = 1 - s) then lies on an ellipse of parameter >= 4.1.  Measured against (18a)
+# at 60 digits where this rule is used: < 4e-15 (2-panel / 14-node variants: 3e-13).
 _T_PANEL = 1.0
 _TP_X, _TP_W = np.polynomial.legendre.leggauss(8)
 _TP_SCALE, _TP_WEIGHTS = np.exp(0.5 * _T_PANEL * (1.0 + _TP_X)), 0.5 * _T_PANEL * _TP_W
