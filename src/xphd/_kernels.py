@@ -82,6 +82,12 @@ def _q(e, h, a):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _q_at_sigma0(s, a):
+    """q(s) = (1 - s)(a + (1 - a) s)/s, the integrand's residue at the pole is q(s)^2."""
+    return (1.0 - s) * (a + (1.0 - a) * s) / s
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _dq(h, a):
     """dq/dH = -a/H^2 - (1 - a)."""
     return -a / (h * h) - (1.0 - a)
@@ -127,7 +133,7 @@ def _f_quadrature_t(tau, u, s, a):
     one_s = 1.0 - s
     deep = 0.0
     if tau > _T_DEEPEST:
-        q_s = one_s * (a + (1.0 - a) * s) / s
+        q_s = _q_at_sigma0(s, a)
         deep = q_s * q_s * (tau - _T_DEEPEST)
         tau = _T_DEEPEST
         u = one_s * math.exp(-_T_DEEPEST)
@@ -188,7 +194,7 @@ def _constants(s, a):
     gamma^2/2, alpha_bar^2/sigma0, s and R(s)."""
     beta = 1.0 - 2.0 * a
     gamma = 1.0 - a
-    q_s = (1.0 - s) * (a + (1.0 - a) * s) / s
+    q_s = _q_at_sigma0(s, a)
     k1 = a * (a + 2.0 * s * beta) / (s * s)
     k0 = gamma * (2.0 * beta - gamma * s)
     g2half = 0.5 * gamma * gamma
@@ -835,7 +841,7 @@ def _solve_fast(s, a, mass_bar, table):
     lift_scale = math.pi * s * s / (2.0 * one_s * one_s)
     c = lift_scale / mass_bar
     tau_sw = -_LOG_SWITCH
-    q_s = one_s * (a + (1.0 - a) * s) / s
+    q_s = _q_at_sigma0(s, a)
     if c * q_s * q_s * _DEEP_GUESS <= 1.0:
         # deep down: tau_mf < (1/c + R(s))/q(s)^2, short by R(s) - R(H_mf) ~ u_mf,
         # and the peak sits at t_mf + 1 + O(u/s) (v grows linearly above the root)
@@ -872,8 +878,7 @@ def _solve_fast(s, a, mass_bar, table):
     if in_e:
         if not 0.0 < e_mf <= _QUADRATURE_LIMIT * one_s:
             return failed
-        t_mf, u_mf, e_mf, h_mf = _from_e(e_mf, s)
-        tau = log_one_s - t_mf
+        t_mf, u_mf, e_mf, h_mf = _from_e(e_mf, s)  # and the peak is in e too
     else:
         if not tau > 0.0:
             return failed
