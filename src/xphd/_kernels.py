@@ -34,7 +34,9 @@ import functools
 import math
 
 import numpy as np
-from numba import njit, prange
+from llvmlite import ir
+from numba import njit, prange, types
+from numba.extending import intrinsic
 
 # Gauss-Legendre rules on [-1, 1] for the integrand in e, used for
 # e <= 0.2 (1 - s): the pole at H = s then lies on a Bernstein ellipse of
@@ -192,6 +194,12 @@ def _pole_free_part_at_sigma0(s, a, q_s, k1, k0, g2half, a2_s):
 def _constants(s, a):
     """Per-point constants of the closed form: ln(1 - s), q(s)^2, K1, K0,
     gamma^2/2, alpha_bar^2/sigma0, s and R(s)."""
+    return _constants_given(s, a, math.log1p(-s))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _constants_given(s, a, log_one_s):
+    """:func:`_constants` with ln(1 - s) known."""
     beta = 1.0 - 2.0 * a
     gamma = 1.0 - a
     q_s = _q_at_sigma0(s, a)
@@ -200,7 +208,7 @@ def _constants(s, a):
     g2half = 0.5 * gamma * gamma
     a2_s = a * a / s
     r_s = _pole_free_part_at_sigma0(s, a, q_s, k1, k0, g2half, a2_s)
-    return math.log1p(-s), q_s * q_s, k1, k0, g2half, a2_s, s, r_s
+    return log_one_s, q_s * q_s, k1, k0, g2half, a2_s, s, r_s
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -270,8 +278,13 @@ def _f_at_h(h, s, a):
 @njit(cache=True, error_model="numpy", inline="always")
 def _from_tau(tau, s, log_one_s):
     """State at tau = ln(1 - s) - t = -ln(1 - e/(1 - s)) > 0: u and e both exact."""
+    return _from_tau_exp(tau, math.exp(-tau), s, log_one_s)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _from_tau_exp(tau, x, s, log_one_s):
+    """The same with x = exp(-tau) known (to an ulp or two)."""
     one_s = 1.0 - s
-    x = math.exp(-tau)
     u = one_s * x
     e = one_s * (1.0 - x) if x < 0.5 else -one_s * math.expm1(-tau)
     return log_one_s - tau, u, e, s + u if u < e else 1.0 - e
@@ -488,18 +501,31 @@ def _peak_guess_e(s, a, c, e_mf, u_mf, h_mf):
     return min(max(e_mf + delta, 0.5 * _SHALLOW_PEAK * e_mf), e_mf)
 
 
+_TINY = 2.2250738585072014e-308  # the smallest normal double
+
+
 @njit(cache=True, error_model="numpy", inline="always")
-def _peak_force(lift_scale, q, v, u, t):
-    """F_S = C q^2 v / u (18) and its logarithm, also where u is subnormal or 0."""
-    if u >= 2.2250738585072014e-308:
+def _peak_force_deferred(lift_scale, q, v, u, t):
+    """F_S = C q^2 v / u (18), also where u is subnormal or 0, and its logarithm
+    where F_S is not a normal double; NaN (ln F_S left to the caller) where it is."""
+    if u >= _TINY:
         force = lift_scale * q * q * v / u
     else:  # a subnormal gap has lost bits: divide by u 2^600, rebuilt from t (never NaN here)
         force = lift_scale * q * q * v / math.exp(t + _LOG_2_600) * 2.0**600
-    if 0.0 < force < math.inf:
+    if _TINY <= force < math.inf:
+        return force, math.nan
+    if 0.0 < force < _TINY:
         return force, math.log(force)
     # the force is past the double range: add the logarithms (t NaN: not yet known)
     t = t if t == t else math.log(u)
     return force, math.log(lift_scale) + 2.0 * math.log(q) - t + math.log(v)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _peak_force(lift_scale, q, v, u, t):
+    """F_S = C q^2 v / u (18) and its logarithm."""
+    force, log_force = _peak_force_deferred(lift_scale, q, v, u, t)
+    return force, log_force if log_force == log_force else math.log(force)
 
 
 @njit(cache=True, error_model="numpy")
@@ -560,6 +586,76 @@ def _solve_iterative(s, a, mass_bar):
             t_p, u_p, e_p, h_p = _from_t(t_p, s)
     force, log_force = _peak_force(lift_scale, _q(e_p, h_p, a), v_p, u_p, t_p)
     return h_mf, t_mf, h_p, t_p, force, log_force
+
+
+# --- vectorisable exp and log (the guesses' stage runs over arrays of points) ----
+#
+# libm's exp and log are calls, which keep LLVM from vectorising a loop; these
+# are plain arithmetic on the bits (via _bits_as_float / _float_as_bits).
+
+@intrinsic
+def _bits_as_float(typingctx, x):
+    """The float64 with the bits of the int64 x."""
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.DoubleType())
+    return types.float64(types.int64), codegen
+
+
+@intrinsic
+def _float_as_bits(typingctx, x):
+    """The int64 with the bits of the float64 x."""
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.IntType(64))
+    return types.int64(types.float64), codegen
+
+
+_LN2_HI = 6.93147180369123816490e-01  # ln 2 in 32 bits (k ln2_hi exact), fdlibm's
+_LN2_LO = 1.90821492927058770002e-10
+_EXP_TAYLOR = tuple(1.0 / math.factorial(n) for n in range(13))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _exp_arith(x):
+    """exp(x) for -708 <= x <= 709 within 2 ulp of libm (Cody-Waite reduction to
+    |r| <= ln2/2, Taylor to r^12: truncation < 2e-17)."""
+    x = min(max(x, -708.0), 709.0)
+    n = math.floor(x * (1.0 / math.log(2.0)) + 0.5)
+    r = (x - n * _LN2_HI) - n * _LN2_LO
+    c = _EXP_TAYLOR
+    p = c[12]
+    for i in range(11, -1, -1):
+        p = p * r + c[i]
+    return p * _bits_as_float((np.int64(n) + 1023) << 52)
+
+
+_LOG_SERIES = tuple(1.0 / (2 * n + 1) for n in range(11))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _log_arith(x):
+    """ln x for positive normal x within 1 ulp of libm: x = m 2^n with
+    m in [sqrt(1/2), sqrt(2)), ln m = 2 atanh((m - 1)/(m + 1)) by its series."""
+    bits = _float_as_bits(x)
+    n = ((bits >> 52) & 0x7FF) - 1023
+    m = _bits_as_float((bits & 0x000FFFFFFFFFFFFF) | 0x3FF0000000000000)  # [1, 2)
+    big = m > 1.4142135623730951
+    m = 0.5 * m if big else m
+    n = n + 1 if big else n
+    z = (m - 1.0) / (m + 1.0)
+    z2 = z * z
+    c = _LOG_SERIES
+    p = c[10]
+    for i in range(9, -1, -1):
+        p = p * z2 + c[i]
+    return n * _LN2_HI + (2.0 * z * p + n * _LN2_LO)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _log1p_arith(x):
+    """ln(1 + x) for x > -1, to a few ulp: ln of the rounded 1 + x, corrected by
+    the rounding error over 1 + x (Goldberg's)."""
+    y = 1.0 + x
+    return _log_arith(y) - ((y - 1.0) - x) / y
 
 
 # --- the fast path: tabulated guesses and one fifth-order step -------------------
@@ -694,9 +790,10 @@ def _series_e(e0, s, a, c):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _series_tau(tau0, s, a, c, k):
-    """The same at tau = tau0 + d (the t region; f exact, tau = ln(1 - s) - t)."""
-    t, u0, e0, h0 = _from_tau(tau0, s, k[0])
+def _series_tau(tau0, x0, s, a, c, k):
+    """The same at tau = tau0 + d (the t region; f exact, tau = ln(1 - s) - t),
+    x0 = exp(-tau0) if known (else NaN)."""
+    t, u0, e0, h0 = _from_tau_exp(tau0, x0 if x0 == x0 else math.exp(-tau0), s, k[0])
     u = (u0, -u0, 0.5 * u0, -u0 / 6.0, u0 / 24.0)
     ih = _jrecip((h0, -u0, 0.5 * u0, -u0 / 6.0, u0 / 24.0))  # H = s + u
     # q = (1 - a) e - a + a/H; its value and first coefficient without cancellation
@@ -743,34 +840,45 @@ def _cell3(x, grid):
     return i, (0.5 * y * (y - 1.0), 1.0 - y * y, 0.5 * y * (y + 1.0))
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def _dot4(w, x0, x1, x2, x3):
-    # pairwise: the sums are the latency of the interpolation (no fastmath to reorder)
-    return (w[0] * x0 + w[1] * x1) + (w[2] * x2 + w[3] * x3)
+@intrinsic
+def _fma(typingctx, x, y, z):
+    """x y + z rounded once (llvm.fma: one instruction where the processor has FMA)."""
+    def codegen(context, builder, signature, args):
+        double = ir.DoubleType()
+        fma = builder.module.declare_intrinsic("llvm.fma", [double],
+                                               ir.FunctionType(double, [double] * 3))
+        return builder.call(fma, args)
+    return types.float64(types.float64, types.float64, types.float64), codegen
+
+
+# strides of the flattened guess table (C order, 2 outputs per node); indices are
+# unsigned so Numba adds no wrap-around for negative ones
+_STRIDE_X1 = np.uint64(_GUESS_X2[2] * _GUESS_X3[2] * 2)
+_STRIDE_X2 = np.uint64(_GUESS_X3[2] * 2)
+_STRIDE_X3 = np.uint64(2)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _dot3(w, x0, x1, x2):
-    return (w[0] * x0 + w[1] * x1) + w[2] * x2
+def _line(table, n, wk):
+    """Cubic interpolation along x3 of the flat table from index n."""
+    st = _STRIDE_X3
+    return _fma(wk[3], table[n + 3 * st], _fma(wk[2], table[n + 2 * st],
+                _fma(wk[1], table[n + st], wk[0] * table[n])))
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _line(table, i, j, k, wk, out):
-    return _dot4(wk, table[i, j, k, out], table[i, j, k + 1, out],
-                 table[i, j, k + 2, out], table[i, j, k + 3, out])
+def _plane(table, n, wj, wk):
+    st = _STRIDE_X2
+    return _fma(wj[2], _line(table, n + 2 * st, wk), _fma(wj[1], _line(table, n + st, wk),
+                wj[0] * _line(table, n, wk)))
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _plane(table, i, j, k, wj, wk, out):
-    return _dot3(wj, _line(table, i, j, k, wk, out), _line(table, i, j + 1, k, wk, out),
-                 _line(table, i, j + 2, k, wk, out))
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _tensor(table, i, j, k, wi, wj, wk, out):
-    """Tensor-product interpolation of table[..., out] on the 3x3x4 nodes from (i, j, k)."""
-    return _dot3(wi, _plane(table, i, j, k, wj, wk, out), _plane(table, i + 1, j, k, wj, wk, out),
-                 _plane(table, i + 2, j, k, wj, wk, out))
+def _tensor(table, n, wi, wj, wk):
+    """Tensor-product interpolation on the 3x3x4 nodes from flat index n."""
+    st = _STRIDE_X1
+    return _fma(wi[2], _plane(table, n + 2 * st, wj, wk), _fma(wi[1], _plane(table, n + st, wj, wk),
+                wi[0] * _plane(table, n, wj, wk)))
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -783,14 +891,15 @@ def _guess(x1, x2, x3, table):
     k, wk = _cell(x3, _GUESS_X3)
     if i < 0 or j < 0 or k < 0:
         return math.nan, math.nan
-    return (_tensor(table, i, j, k, wi, wj, wk, 0), _tensor(table, i, j, k, wi, wj, wk, 1))
+    n = np.uint64(i) * _STRIDE_X1 + np.uint64(j) * _STRIDE_X2 + np.uint64(k) * _STRIDE_X3
+    return _tensor(table, n, wi, wj, wk), _tensor(table, n + np.uint64(1), wi, wj, wk)
 
 
 _NO_CONSTANTS = (math.nan,) * 8  # stands in for _constants where no tau series needs them
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _certified(x, x_root, s, a, c, k, in_e, peak):
+def _certified(x, x_exp, x_root, s, a, c, k, in_e, peak):
     """Up to _FAST_STEPS fifth-order steps from x on v = 0 (``peak`` False) or on
     P = 0 below the root x_root, in e (``in_e``) or in tau.  Returns x, v at x
     (the peak's; NaN for the root), whether the last step was certified, and
@@ -801,7 +910,8 @@ def _certified(x, x_root, s, a, c, k, in_e, peak):
         if in_e:
             v, q, q2, bracket, u, e = _series_e(x, s, a, c)
         else:
-            v, q, q2, bracket, u, e = _series_tau(x, s, a, c, k)
+            v, q, q2, bracket, u, e = _series_tau(x, x_exp, s, a, c, k)
+            x_exp = math.nan
         if peak:
             # in tau, t_peak is wanted to ~1e-15 max(1, t_peak - t_mf), and tau_p relative
             below = x_root - x
@@ -832,11 +942,39 @@ def _moved_tau_state(u0, e0, d, s):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _solve_fast(s, a, mass_bar, table):
-    """One point from the tabulated guesses; ok False where a step is not certified."""
+def _coordinates(s, a, mass_bar):
+    """ln(1 - s) (to an ulp or two) and the table's coordinates x1, x2, x3."""
+    log_one_s = _log1p_arith(-s)
+    x1 = _log_arith(s) - log_one_s
+    return log_one_s, x1, _log_arith(1.0 + a / s), _log_arith(mass_bar) - _LN_HALF_PI - 2.0 * x1
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _guessed_state(root, gap):
+    """tau and tau_p from the interpolated logarithms, with exp(-tau) and
+    exp(-tau_p) (NaN beyond tau = 700, where _exp_arith would underflow)."""
     nan = math.nan
-    failed = (False, nan, nan, nan, nan, nan, nan)
-    log_one_s = math.log1p(-s)
+    tau = _exp_arith(root) if root == root else nan
+    tau_p = tau - _exp_arith(gap)
+    return (tau, tau_p, _exp_arith(-tau) if tau < 700.0 else nan,
+            _exp_arith(-tau_p) if tau_p < 700.0 else nan)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _stroke_guess(tau, x, one_s):
+    """e = -(1 - s) expm1(-tau) from x = exp(-tau), good enough for a guess."""
+    small = tau * (1.0 - tau * (0.5 - tau / 6.0))  # relative error < tau^3/24
+    return one_s * (small if tau < 1e-2 else 1.0 - x)
+
+
+@njit(cache=True, error_model="numpy")
+def _solve_prepared(s, a, mass_bar, log_one_s, tau, tau_p, x, x_p):
+    """One point from its guesses (:func:`_prepare`): ok (False where a step is
+    not certified), H_mf, ln u_mf, u_mf, H_m and ln u at the peak, peak F_S and
+    its logarithm.  ln u_mf and ln F_S are NaN where they are left to
+    :func:`_or_log` (a vectorised loop takes them for a chunk of points)."""
+    nan = math.nan
+    failed = (False, nan, nan, nan, nan, nan, nan, nan)
     one_s = 1.0 - s
     lift_scale = math.pi * s * s / (2.0 * one_s * one_s)
     c = lift_scale / mass_bar
@@ -845,40 +983,36 @@ def _solve_fast(s, a, mass_bar, table):
     if c * q_s * q_s * _DEEP_GUESS <= 1.0:
         # deep down: tau_mf < (1/c + R(s))/q(s)^2, short by R(s) - R(H_mf) ~ u_mf,
         # and the peak sits at t_mf + 1 + O(u/s) (v grows linearly above the root)
-        k = _constants(s, a)
+        k = _constants_given(s, a, log_one_s)
         tau = (1.0 / c + k[7]) / k[1]
         tau_p = tau - 1.0
+        x = x_p = nan
     else:
-        x1 = math.log(s) - log_one_s
-        root, gap = _guess(x1, math.log1p(a / s), math.log(mass_bar) - _LN_HALF_PI - 2.0 * x1,
-                           table)
-        if not (root == root and gap == gap):
+        if not (tau == tau and tau_p == tau_p):  # outside the table
             return failed
-        tau = math.exp(root)
-        tau_p = tau - math.exp(gap)
-        k = _NO_CONSTANTS if tau < tau_sw else _constants(s, a)
+        k = _NO_CONSTANTS if tau < tau_sw else _constants_given(s, a, log_one_s)
     # the root and the peak from their guesses, independently (the processor
     # overlaps the two chains); the root only scales the peak's certificate.
     # When the root lies in the e region, so does the peak (above it)
     in_e = tau < tau_sw
     if in_e:
-        e_guess = -one_s * math.expm1(-tau)
-        e_mf, _, ok, _, _, _ = _certified(e_guess, 0.0, s, a, c, k, True, False)
+        e_guess = _stroke_guess(tau, x, one_s)
+        e_mf, _, ok, _, _, _ = _certified(e_guess, nan, 0.0, s, a, c, k, True, False)
     else:
-        tau, _, ok, u_mf, e_mf, d = _certified(tau, 0.0, s, a, c, k, False, False)
+        tau, _, ok, u_mf, e_mf, d = _certified(tau, x, 0.0, s, a, c, k, False, False)
     peak_in_e = tau_p < tau_sw
     if peak_in_e:
         e_root = e_guess if in_e else -one_s * math.expm1(-tau)
-        e_p, v_p, ok_p, _, _, _ = _certified(-one_s * math.expm1(-tau_p), e_root, s, a, c, k,
-                                             True, True)
+        e_p, v_p, ok_p, _, _, _ = _certified(_stroke_guess(tau_p, x_p, one_s), nan, e_root,
+                                             s, a, c, k, True, True)
     else:
-        tau_p, v_p, ok_p, u_p, e_p, d_p = _certified(tau_p, tau, s, a, c, k, False, True)
+        tau_p, v_p, ok_p, u_p, e_p, d_p = _certified(tau_p, x_p, tau, s, a, c, k, False, True)
     if not (ok and ok_p):
         return failed
     if in_e:
         if not 0.0 < e_mf <= _QUADRATURE_LIMIT * one_s:
             return failed
-        t_mf, u_mf, e_mf, h_mf = _from_e(e_mf, s)  # and the peak is in e too
+        t_mf, u_mf, h_mf = nan, one_s - e_mf, 1.0 - e_mf  # and the peak is in e too
     else:
         if not tau > 0.0:
             return failed
@@ -893,25 +1027,90 @@ def _solve_fast(s, a, mass_bar, table):
             return failed
         t_p = log_one_s - tau_p
         u_p, e_p, h_p = _moved_tau_state(u_p, e_p, d_p, s)
-    force, log_force = _peak_force(lift_scale, _q(e_p, h_p, a), v_p, u_p, t_p)
-    return True, h_mf, t_mf, h_p, t_p, force, log_force
+    force, log_force = _peak_force_deferred(lift_scale, _q(e_p, h_p, a), v_p, u_p, t_p)
+    return True, h_mf, t_mf, u_mf, h_p, t_p, force, log_force
 
 
-@njit(cache=True, error_model="numpy")
-def _solve_one(s, a, mass_bar, table):
-    """H_mf, ln(H_mf - s), H_m at peak, peak F_S, ln(peak F_S) for one point."""
-    ok, h_mf, t_mf, h_p, t_p, force, log_force = _solve_fast(s, a, mass_bar, table)
+@njit(cache=True, error_model="numpy", inline="always")
+def _or_log(value, x):
+    """value, or ln x where value is NaN and x is not (a logarithm left for later)."""
+    return value if value == value or x != x else _log_arith(x)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _prepare(s, a, mass_bar, table):
+    """ln(1 - s) and the guesses of one point: tau, tau_p, exp(-tau), exp(-tau_p)."""
+    log_one_s, x1, x2, x3 = _coordinates(s, a, mass_bar)
+    root, gap = _guess(x1, x2, x3, table)
+    return (log_one_s,) + _guessed_state(root, gap)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _solve_fast(s, a, mass_bar, table):
+    """One point from the tabulated guesses: ok (False where a step is not certified),
+    H_mf, ln u_mf, H_m and ln u at the peak, peak F_S, ln(peak F_S)."""
+    log_one_s, tau, tau_p, x, x_p = _prepare(s, a, mass_bar, table)
+    ok, h_mf, t_mf, u_mf, h_p, t_p, force, log_force = _solve_prepared(
+        s, a, mass_bar, log_one_s, tau, tau_p, x, x_p)
+    return ok, h_mf, _or_log(t_mf, u_mf), h_p, t_p, force, _or_log(log_force, force)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _solved(s, a, mass_bar, fast):
+    """H_mf, ln(H_mf - s), H_m at peak, peak F_S, ln(peak F_S) from the fast path's
+    answer, or the iterations where it has none."""
+    ok, h_mf, t_mf, h_p, t_p, force, log_force = fast
     if not ok:
         h_mf, t_mf, h_p, t_p, force, log_force = _solve_iterative(s, a, mass_bar)
     return h_mf, t_mf, h_p, force, log_force
 
 
+@njit(cache=True, error_model="numpy")
+def _solve_one(s, a, mass_bar, table):
+    """H_mf, ln(H_mf - s), H_m at peak, peak F_S, ln(peak F_S) for one point."""
+    return _solved(s, a, mass_bar, _solve_fast(s, a, mass_bar, table))
+
+
+# points per chunk of _solve_many: the guesses' stages run as loops over a chunk
+# (the coordinates' logs and the exps vectorise there; the interpolation, a
+# gather, runs as a tight scalar loop), then each point is solved
+_CHUNK = 256
+
+
+@njit(cache=True, error_model="numpy")
+def _solve_chunk(s, a, mass_bar, table, h_final, log_gap, h_peak, force, log_force):
+    n = s.size
+    buf = np.empty((5, n))
+    log_one_s, x1, x2, x3, root = buf[0], buf[1], buf[2], buf[3], buf[4]
+    for i in range(n):
+        log_one_s[i], x1[i], x2[i], x3[i] = _coordinates(s[i], a[i], mass_bar[i])
+    gap = x1  # each stage overwrites what it has used
+    for i in range(n):
+        root[i], gap[i] = _guess(x1[i], x2[i], x3[i], table)
+    tau, tau_p, x, x_p = root, gap, x2, x3
+    for i in range(n):
+        tau[i], tau_p[i], x[i], x_p[i] = _guessed_state(root[i], gap[i])
+    u_mf = x
+    for i in range(n):
+        ok, h_final[i], log_gap[i], u_mf[i], h_peak[i], _, force[i], log_force[i] = \
+            _solve_prepared(s[i], a[i], mass_bar[i], log_one_s[i], tau[i], tau_p[i], x[i],
+                            x_p[i])
+        if not ok:
+            h_final[i], log_gap[i], h_peak[i], _, force[i], log_force[i] = _solve_iterative(
+                s[i], a[i], mass_bar[i])
+    for i in range(n):
+        log_gap[i] = _or_log(log_gap[i], u_mf[i])
+        log_force[i] = _or_log(log_force[i], force[i])
+
+
 @njit(cache=True, parallel=True, error_model="numpy")
 def _solve_many(s, a, mass_bar, table, h_final, log_gap, h_peak, force, log_force):
-    for i in prange(s.size):
-        h_final[i], log_gap[i], h_peak[i], force[i], log_force[i] = _solve_one(
-            s[i], a[i], mass_bar[i], table
-        )
+    n = s.size
+    for chunk in prange((n + _CHUNK - 1) // _CHUNK):
+        lo = chunk * _CHUNK
+        hi = min(lo + _CHUNK, n)
+        _solve_chunk(s[lo:hi], a[lo:hi], mass_bar[lo:hi], table, h_final[lo:hi],
+                     log_gap[lo:hi], h_peak[lo:hi], force[lo:hi], log_force[lo:hi])
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -935,10 +1134,10 @@ def _tabulate(table):
 
 @functools.cache
 def guess_table():
-    """The guess table of the fast path (built on first use, ~0.2 s)."""
+    """The guess table of the fast path, flattened (built on first use, ~0.2 s)."""
     table = np.empty((_GUESS_X1[2], _GUESS_X2[2], _GUESS_X3[2], 2))
     _tabulate(table)
-    return table
+    return table.reshape(-1)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
