@@ -90,6 +90,13 @@ def _q_at_sigma0(s, a):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _lift_scale(s):
+    """C = pi sigma0^2 / (2 (1 - sigma0)^2) of (14)."""
+    one_s = 1.0 - s
+    return math.pi * s * s / (2.0 * one_s * one_s)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _dq(h, a):
     """dq/dH = -a/H^2 - (1 - a)."""
     return -a / (h * h) - (1.0 - a)
@@ -168,20 +175,33 @@ _R_S_CANCELLATION_LIMIT = 4.0
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _pole_free_part_at_sigma0(s, a, q_s, k1, k0, g2half, a2_s):
-    """R(s) = int_s^1 [q(s)^2 - q^2]/(h - s) dh > 0, to a few ulps.
+def _closed_form_coefficients(s, a):
+    """K1, K0, gamma^2/2 and alpha_bar^2/sigma0 of the closed form (gamma = 1 - a)."""
+    beta = 1.0 - 2.0 * a
+    gamma = 1.0 - a
+    k1 = a * (a + 2.0 * s * beta) / (s * s)
+    k0 = gamma * (2.0 * beta - gamma * s)
+    return k1, k0, 0.5 * gamma * gamma, a * a / s
 
-    The closed form's terms cancel for large sigma0 and alpha_bar; then the
-    integrand, written without cancellation as (q(s) + q)(a/(h s) + 1 - a)
-    (q(s) - q = (h - s)(a/(h s) + 1 - a) exactly), is integrated instead.
-    """
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _pole_free_closed(s, log_s, k1, k0, g2half, a2_s):
+    """R(s) = int_s^1 [q(s)^2 - q^2]/(h - s) dh > 0 by its closed form, to a few
+    ulps; NaN where its terms cancel (large sigma0 and alpha_bar): then
+    :func:`_pole_free_quadrature`.  Arithmetic only, given ln s."""
     one_s = 1.0 - s
     r1 = a2_s * one_s / s
-    r2 = -k1 * math.log(s) if k1 != 0.0 else 0.0
+    r2 = -k1 * log_s
     r3 = (k0 - g2half * (1.0 + s)) * one_s
     value = r1 + r2 + r3
-    if abs(r1) + abs(r2) + abs(r3) <= _R_S_CANCELLATION_LIMIT * abs(value):
-        return value
+    return value if abs(r1) + abs(r2) + abs(r3) <= _R_S_CANCELLATION_LIMIT * abs(value) else math.nan
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _pole_free_quadrature(s, a, q_s):
+    """R(s) with the integrand written without cancellation as (q(s) + q)(a/(h s) + 1 - a)
+    (q(s) - q = (h - s)(a/(h s) + 1 - a) exactly)."""
+    one_s = 1.0 - s
     total = 0.0
     for i in range(_GL12_NODES.size):
         h = s + one_s * _GL12_NODES[i]
@@ -194,20 +214,19 @@ def _pole_free_part_at_sigma0(s, a, q_s, k1, k0, g2half, a2_s):
 def _constants(s, a):
     """Per-point constants of the closed form: ln(1 - s), q(s)^2, K1, K0,
     gamma^2/2, alpha_bar^2/sigma0, s and R(s)."""
-    return _constants_given(s, a, math.log1p(-s))
+    return _constants_given(s, a, math.log1p(-s), math.nan)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _constants_given(s, a, log_one_s):
-    """:func:`_constants` with ln(1 - s) known."""
-    beta = 1.0 - 2.0 * a
-    gamma = 1.0 - a
+def _constants_given(s, a, log_one_s, r_s):
+    """:func:`_constants` with ln(1 - s) known and R(s) where its closed form
+    was taken (else NaN)."""
     q_s = _q_at_sigma0(s, a)
-    k1 = a * (a + 2.0 * s * beta) / (s * s)
-    k0 = gamma * (2.0 * beta - gamma * s)
-    g2half = 0.5 * gamma * gamma
-    a2_s = a * a / s
-    r_s = _pole_free_part_at_sigma0(s, a, q_s, k1, k0, g2half, a2_s)
+    k1, k0, g2half, a2_s = _closed_form_coefficients(s, a)
+    if r_s != r_s:
+        r_s = _pole_free_closed(s, math.log(s), k1, k0, g2half, a2_s)
+        if r_s != r_s:
+            r_s = _pole_free_quadrature(s, a, q_s)
     return log_one_s, q_s * q_s, k1, k0, g2half, a2_s, s, r_s
 
 
@@ -533,7 +552,7 @@ def _solve_iterative(s, a, mass_bar):
     """The bracketed iterations from free guesses, for any point:
     H_mf, ln(H_mf - s), H_m at peak, ln(H_m - s) at peak, peak F_S, ln(peak F_S)."""
     one_s = 1.0 - s
-    lift_scale = math.pi * s * s / (2.0 * one_s * one_s)  # C of (14)
+    lift_scale = _lift_scale(s)  # C of (14)
     c = lift_scale / mass_bar
     # the e/t switch decides where the root and the peak lie
     e_sw = _QUADRATURE_LIMIT * one_s
@@ -943,19 +962,32 @@ def _moved_tau_state(u0, e0, d, s):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _coordinates(s, a, mass_bar):
-    """ln(1 - s) (to an ulp or two) and the table's coordinates x1, x2, x3."""
+    """ln(1 - s) (to an ulp or two), R(s) by its closed form (NaN where it
+    cancels), the table's coordinates x1, x2, x3, and deep down the guess of
+    tau_mf (NaN elsewhere, or where R(s) is NaN).  Arithmetic only: vectorises."""
     log_one_s = _log1p_arith(-s)
-    x1 = _log_arith(s) - log_one_s
-    return log_one_s, x1, _log_arith(1.0 + a / s), _log_arith(mass_bar) - _LN_HALF_PI - 2.0 * x1
+    log_s = _log_arith(s)
+    x1 = log_s - log_one_s
+    k1, k0, g2half, a2_s = _closed_form_coefficients(s, a)
+    r_s = _pole_free_closed(s, log_s, k1, k0, g2half, a2_s)
+    c = _lift_scale(s) / mass_bar
+    q_s = _q_at_sigma0(s, a)
+    # deep down (1/(c q(s)^2) >= _DEEP_GUESS): tau_mf < (1/c + R(s))/q(s)^2, short
+    # by R(s) - R(H_mf) ~ u_mf
+    deep_tau = (1.0 / c + r_s) / (q_s * q_s) if c * q_s * q_s * _DEEP_GUESS <= 1.0 else math.nan
+    return (log_one_s, r_s, x1, _log_arith(1.0 + a / s),
+            _log_arith(mass_bar) - _LN_HALF_PI - 2.0 * x1, deep_tau)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _guessed_state(root, gap):
-    """tau and tau_p from the interpolated logarithms, with exp(-tau) and
-    exp(-tau_p) (NaN beyond tau = 700, where _exp_arith would underflow)."""
+def _guessed_state(root, gap, deep_tau):
+    """tau and tau_p from the interpolated logarithms (or deep down from deep_tau,
+    the peak at t_mf + 1 + O(u/s): v grows linearly above the root), with
+    exp(-tau) and exp(-tau_p) (NaN beyond 700, where _exp_arith would underflow)."""
     nan = math.nan
-    tau = _exp_arith(root) if root == root else nan
-    tau_p = tau - _exp_arith(gap)
+    deep = deep_tau == deep_tau
+    tau = deep_tau if deep else (_exp_arith(root) if root == root else nan)
+    tau_p = tau - (1.0 if deep else _exp_arith(gap))
     return (tau, tau_p, _exp_arith(-tau) if tau < 700.0 else nan,
             _exp_arith(-tau_p) if tau_p < 700.0 else nan)
 
@@ -968,7 +1000,7 @@ def _stroke_guess(tau, x, one_s):
 
 
 @njit(cache=True, error_model="numpy")
-def _solve_prepared(s, a, mass_bar, log_one_s, tau, tau_p, x, x_p):
+def _solve_prepared(s, a, mass_bar, log_one_s, r_s, tau, tau_p, x, x_p):
     """One point from its guesses (:func:`_prepare`): ok (False where a step is
     not certified), H_mf, ln u_mf, u_mf, H_m and ln u at the peak, peak F_S and
     its logarithm.  ln u_mf and ln F_S are NaN where they are left to
@@ -976,21 +1008,20 @@ def _solve_prepared(s, a, mass_bar, log_one_s, tau, tau_p, x, x_p):
     nan = math.nan
     failed = (False, nan, nan, nan, nan, nan, nan, nan)
     one_s = 1.0 - s
-    lift_scale = math.pi * s * s / (2.0 * one_s * one_s)
+    lift_scale = _lift_scale(s)
     c = lift_scale / mass_bar
     tau_sw = -_LOG_SWITCH
     q_s = _q_at_sigma0(s, a)
     if c * q_s * q_s * _DEEP_GUESS <= 1.0:
-        # deep down: tau_mf < (1/c + R(s))/q(s)^2, short by R(s) - R(H_mf) ~ u_mf,
-        # and the peak sits at t_mf + 1 + O(u/s) (v grows linearly above the root)
-        k = _constants_given(s, a, log_one_s)
-        tau = (1.0 / c + k[7]) / k[1]
-        tau_p = tau - 1.0
-        x = x_p = nan
+        k = _constants_given(s, a, log_one_s, r_s)
+        if r_s != r_s:  # the deep guess (see _coordinates) with R(s) by quadrature
+            tau = (1.0 / c + k[7]) / k[1]
+            tau_p = tau - 1.0
+            x = x_p = nan
     else:
         if not (tau == tau and tau_p == tau_p):  # outside the table
             return failed
-        k = _NO_CONSTANTS if tau < tau_sw else _constants_given(s, a, log_one_s)
+        k = _NO_CONSTANTS if tau < tau_sw else _constants_given(s, a, log_one_s, r_s)
     # the root and the peak from their guesses, independently (the processor
     # overlaps the two chains); the root only scales the peak's certificate.
     # When the root lies in the e region, so does the peak (above it)
@@ -1039,19 +1070,23 @@ def _or_log(value, x):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _prepare(s, a, mass_bar, table):
-    """ln(1 - s) and the guesses of one point: tau, tau_p, exp(-tau), exp(-tau_p)."""
-    log_one_s, x1, x2, x3 = _coordinates(s, a, mass_bar)
-    root, gap = _guess(x1, x2, x3, table)
-    return (log_one_s,) + _guessed_state(root, gap)
+    """ln(1 - s), R(s) (or NaN) and the guesses of one point: tau, tau_p, exp(-tau),
+    exp(-tau_p)."""
+    log_one_s, r_s, x1, x2, x3, deep_tau = _coordinates(s, a, mass_bar)
+    root = gap = math.nan
+    if deep_tau != deep_tau:  # not deep: the table
+        root, gap = _guess(x1, x2, x3, table)
+    tau, tau_p, x, x_p = _guessed_state(root, gap, deep_tau)
+    return log_one_s, r_s, tau, tau_p, x, x_p
 
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _solve_fast(s, a, mass_bar, table):
     """One point from the tabulated guesses: ok (False where a step is not certified),
     H_mf, ln u_mf, H_m and ln u at the peak, peak F_S, ln(peak F_S)."""
-    log_one_s, tau, tau_p, x, x_p = _prepare(s, a, mass_bar, table)
+    log_one_s, r_s, tau, tau_p, x, x_p = _prepare(s, a, mass_bar, table)
     ok, h_mf, t_mf, u_mf, h_p, t_p, force, log_force = _solve_prepared(
-        s, a, mass_bar, log_one_s, tau, tau_p, x, x_p)
+        s, a, mass_bar, log_one_s, r_s, tau, tau_p, x, x_p)
     return ok, h_mf, _or_log(t_mf, u_mf), h_p, t_p, force, _or_log(log_force, force)
 
 
@@ -1080,21 +1115,24 @@ _CHUNK = 256
 @njit(cache=True, error_model="numpy")
 def _solve_chunk(s, a, mass_bar, table, h_final, log_gap, h_peak, force, log_force):
     n = s.size
-    buf = np.empty((5, n))
-    log_one_s, x1, x2, x3, root = buf[0], buf[1], buf[2], buf[3], buf[4]
+    buf = np.empty((8, n))
+    log_one_s, r_s, x1, x2, x3, deep_tau, root, gap = (buf[0], buf[1], buf[2], buf[3], buf[4],
+                                                        buf[5], buf[6], buf[7])
     for i in range(n):
-        log_one_s[i], x1[i], x2[i], x3[i] = _coordinates(s[i], a[i], mass_bar[i])
-    gap = x1  # each stage overwrites what it has used
+        log_one_s[i], r_s[i], x1[i], x2[i], x3[i], deep_tau[i] = _coordinates(s[i], a[i],
+                                                                             mass_bar[i])
     for i in range(n):
-        root[i], gap[i] = _guess(x1[i], x2[i], x3[i], table)
+        if deep_tau[i] != deep_tau[i]:  # not deep: the table
+            root[i], gap[i] = _guess(x1[i], x2[i], x3[i], table)
+    # each stage overwrites what it has used
     tau, tau_p, x, x_p = root, gap, x2, x3
     for i in range(n):
-        tau[i], tau_p[i], x[i], x_p[i] = _guessed_state(root[i], gap[i])
-    u_mf = x
+        tau[i], tau_p[i], x[i], x_p[i] = _guessed_state(root[i], gap[i], deep_tau[i])
+    u_mf = x1
     for i in range(n):
         ok, h_final[i], log_gap[i], u_mf[i], h_peak[i], _, force[i], log_force[i] = \
-            _solve_prepared(s[i], a[i], mass_bar[i], log_one_s[i], tau[i], tau_p[i], x[i],
-                            x_p[i])
+            _solve_prepared(s[i], a[i], mass_bar[i], log_one_s[i], r_s[i], tau[i], tau_p[i],
+                            x[i], x_p[i])
         if not ok:
             h_final[i], log_gap[i], h_peak[i], _, force[i], log_force[i] = _solve_iterative(
                 s[i], a[i], mass_bar[i])
@@ -1121,7 +1159,7 @@ def _tabulate(table):
         x1 = _GUESS_X1[0] + i / _GUESS_X1[1]
         s = 1.0 / (1.0 + math.exp(-x1))
         log_one_s = math.log1p(-s)
-        lift_scale = math.pi * s * s / (2.0 * (1.0 - s) ** 2)
+        lift_scale = _lift_scale(s)
         for j in range(n2):
             a = math.expm1(_GUESS_X2[0] + j / _GUESS_X2[1]) * s
             for k in range(n3):
