@@ -231,6 +231,15 @@ def _constants_given(s, a, log_one_s, r_s):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _log1p_nonnegative(y):
+    """ln(1 + y), y >= 0: by its series below 1e-3 (truncation < y^6/7 relative: the
+    deep points' case), else libm's."""
+    if y < 1e-3:
+        return y * (1.0 - y * (0.5 - y * (1.0 / 3.0 - y * (0.25 - y * (0.2 - y / 6.0)))))
+    return math.log1p(y)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _f_closed_terms(t, u, e, h, k):
     """f = q(s)^2 (t - ln(1 - s)) + R(H), R = int_1^H [q^2 - q(s)^2]/(h - s) dh.
 
@@ -243,7 +252,7 @@ def _f_closed_terms(t, u, e, h, k):
     pole = q_s2 * (t - log_one_s)
     if u < s:
         d1 = -u * a2_s / (h * s)
-        d2 = -k1 * math.log1p(u / s) if k1 != 0.0 else 0.0
+        d2 = -k1 * _log1p_nonnegative(u / s) if k1 != 0.0 else 0.0
         d3 = (g2half * (h + s) - k0) * u
         size = abs(pole) + abs(r_s) + abs(d1) + abs(d2) + abs(d3)
         return pole + r_s + d1 + d2 + d3, size
@@ -951,8 +960,9 @@ def _certified(x, x_exp, x_root, s, a, c, k, in_e, peak):
 @njit(cache=True, error_model="numpy", inline="always")
 def _moved_tau_state(u0, e0, d, s):
     """u, e and H at tau0 + d from those at tau0: u = u0 exp(-d), no exp for small d."""
-    if abs(d) < 1e-3:  # -expm1(-d) by its series (error < d^6/720 relative)
-        em = d * (1.0 - d * (0.5 - d * (1.0 / 6.0 - d * (1.0 / 24.0 - d / 120.0))))
+    if abs(d) < 1e-2:  # -expm1(-d) by its series (truncation < d^7/8! relative)
+        em = d * (1.0 - d * (0.5 - d * (1.0 / 6.0 - d * (1.0 / 24.0 - d * (
+            1.0 / 120.0 - d * (1.0 / 720.0 - d / 5040.0))))))
     else:
         em = -math.expm1(-d)
     u = u0 - u0 * em
@@ -1190,3 +1200,14 @@ def _f_at_t(t, s, a):
     t, u, e, h = _from_t(t, s)
     return _f(t, u, e, h, s, a, _constants(s, a))
 
+
+
+@njit(cache=True, error_model="numpy")
+def _count_outside(x, low, high, low_open, high_open):
+    """How many entries of x lie outside the range (NaN and +-inf always do)."""
+    count = 0
+    for i in range(x.size):
+        v = x[i]
+        inside = ((v > low) if low_open else (v >= low)) and ((v < high) if high_open else (v <= high))
+        count += not (inside and abs(v) < math.inf)
+    return count

@@ -3,6 +3,8 @@ import math
 
 import numpy as np
 
+from . import _kernels
+
 #: Ranges over which the solver is tested against a 60-digit reference
 #: (the solver accepts any sigma0 in (0, 1), alpha_bar >= 0, mass_bar > 0).
 MODEL_DOMAIN = {
@@ -30,12 +32,12 @@ def check_range(name, value, low=None, high=None, *, low_open=True, high_open=Tr
     NaN and +-inf are always rejected; ``None`` leaves a side unbounded.
     """
     arr = np.asarray(value, dtype=np.float64)
-    bad = ~np.isfinite(arr)
-    if low is not None:
-        bad |= (arr <= low) if low_open else (arr < low)
-    if high is not None:
-        bad |= (arr >= high) if high_open else (arr > high)
-    if bad.any():
+    # one fused pass (Numba) instead of numpy's six: it was ~8 % of solve_impact
+    lo = -math.inf if low is None else float(low)
+    hi = math.inf if high is None else float(high)
+    if _kernels._count_outside(np.ravel(arr), lo, hi, low_open, high_open):
+        bad = ~((arr > lo if low_open else arr >= lo) & (arr < hi if high_open else arr <= hi)
+                & np.isfinite(arr))
         first = float(arr[bad].flat[0]) if arr.ndim else float(arr)
         raise ValueError(_message(name, first, low, high, low_open, high_open, unit))
     return arr
