@@ -20,7 +20,13 @@ fixed length from the point (their nodes need no exp) and the rest in e.
 
 Most points take a fast path (_solve_fast): guesses interpolated from a table
 (or, deep down, closed forms) and one certified fifth-order step each for the
-root and the peak.  The rest (outside the table, or where a step is not
+root and the peak.  Arrays (_solve_many) run it in chunks of _CHUNK points,
+stage by stage: the coordinates, R(sigma0) and the exps of the guesses as loops
+that LLVM vectorises (libm's exp and log are calls, so they use _exp_arith and
+_log_arith, plain arithmetic on the bits), the interpolation as a tight scalar
+loop, then each point's steps (_solve_prepared), then the logarithms of the
+results, vectorised again.  _solve_one runs the same functions for one point:
+both give the same bits.  The rest (outside the table, or where a step is not
 certified) take _solve_iterative:
 
 One evaluation of f at the switch tells in which region the root of
@@ -644,8 +650,8 @@ _EXP_TAYLOR = tuple(1.0 / math.factorial(n) for n in range(13))
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _exp_arith(x):
-    """exp(x) for -708 <= x <= 709 within 2 ulp of libm (Cody-Waite reduction to
-    |r| <= ln2/2, Taylor to r^12: truncation < 2e-17)."""
+    """exp(x) for -708 <= x <= 709 within 2.5 ulp of the exact value (2.1 measured;
+    Cody-Waite reduction to |r| <= ln2/2, Taylor to r^12: truncation < 2e-17)."""
     x = min(max(x, -708.0), 709.0)
     n = math.floor(x * (1.0 / math.log(2.0)) + 0.5)
     r = (x - n * _LN2_HI) - n * _LN2_LO
@@ -661,8 +667,9 @@ _LOG_SERIES = tuple(1.0 / (2 * n + 1) for n in range(11))
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _log_arith(x):
-    """ln x for positive normal x within 1 ulp of libm: x = m 2^n with
-    m in [sqrt(1/2), sqrt(2)), ln m = 2 atanh((m - 1)/(m + 1)) by its series."""
+    """ln x for positive normal x within 2.5 ulp of the exact value (2.2 measured):
+    x = m 2^n with m in [sqrt(1/2), sqrt(2)), ln m = 2 atanh((m - 1)/(m + 1)) by
+    its series."""
     bits = _float_as_bits(x)
     n = ((bits >> 52) & 0x7FF) - 1023
     m = _bits_as_float((bits & 0x000FFFFFFFFFFFFF) | 0x3FF0000000000000)  # [1, 2)
@@ -680,8 +687,8 @@ def _log_arith(x):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _log1p_arith(x):
-    """ln(1 + x) for x > -1, to a few ulp: ln of the rounded 1 + x, corrected by
-    the rounding error over 1 + x (Goldberg's)."""
+    """ln(1 + x) for x > -1 within 2.5 ulp (2.1 measured for x = -sigma0): ln of the
+    rounded 1 + x, corrected by the rounding error over 1 + x (Goldberg's)."""
     y = 1.0 + x
     return _log_arith(y) - ((y - 1.0) - x) / y
 
