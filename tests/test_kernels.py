@@ -33,7 +33,8 @@ def test_exp_arith_within_two_and_a_half_ulps():
 def test_log_arith_within_two_and_a_half_ulps():
     rng = np.random.default_rng(2)
     xs = np.concatenate([np.exp(rng.uniform(-700, 700, 3000)), rng.uniform(0.5, 2.0, 1000),
-                         [1.0, 2.0, 0.5, 2.2250738585072014e-308, 1.7e308]])
+                         [1.0, 2.0, 0.5, 2.2250738585072014e-308, 1.7e308, 1e-310, 5e-324,
+                          2.2250738585072009e-308]])
     worst = 0.0
     for x in xs:
         want = mp.log(mp.mpf(x))

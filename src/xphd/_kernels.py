@@ -667,11 +667,12 @@ _LOG_SERIES = tuple(1.0 / (2 * n + 1) for n in range(11))
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _log_arith(x):
-    """ln x for positive normal x within 2.5 ulp of the exact value (2.2 measured):
+    """ln x for positive finite x within 2.5 ulp of the exact value (2.2 measured):
     x = m 2^n with m in [sqrt(1/2), sqrt(2)), ln m = 2 atanh((m - 1)/(m + 1)) by
     its series."""
-    bits = _float_as_bits(x)
-    n = ((bits >> 52) & 0x7FF) - 1023
+    subnormal = x < 2.2250738585072014e-308  # scaled up by 2^54 first
+    bits = _float_as_bits(x * 18014398509481984.0 if subnormal else x)
+    n = ((bits >> 52) & 0x7FF) - (1023 + 54 if subnormal else 1023)
     m = _bits_as_float((bits & 0x000FFFFFFFFFFFFF) | 0x3FF0000000000000)  # [1, 2)
     big = m > 1.4142135623730951
     m = 0.5 * m if big else m
