@@ -23,8 +23,9 @@ Most points take a fast path (_solve_fast): guesses interpolated from a table
 root and the peak.  Arrays (_solve_many) run it in chunks of _CHUNK points,
 stage by stage: the coordinates, R(sigma0) and the exps of the guesses as loops
 that LLVM vectorises (libm's exp and log are calls, so they use _exp_arith and
-_log_arith, plain arithmetic on the bits), the interpolation as a tight scalar
-loop, then each point's steps (_solve_prepared), then the logarithms of the
+_log_arith, plain arithmetic on the bits), the interpolation as its own loop
+(vector code within a point, _interpolate), then each point's steps
+(_solve_prepared), then the logarithms of the
 results, vectorised again.  _solve_one runs the same functions for one point:
 both give the same bits.  The rest (outside the table, or where a step is not
 certified) take _solve_iterative:
