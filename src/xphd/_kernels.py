@@ -955,7 +955,8 @@ _NO_CONSTANTS = (math.nan,) * 8  # stands in for _constants where no tau series 
 @njit(cache=True, error_model="numpy", inline="always")
 def _certified(x, x_exp, x_root, s, a, c, k, in_e, peak):
     """Up to _FAST_STEPS fifth-order steps from x on v = 0 (``peak`` False) or on
-    P = 0 below the root x_root, in e (``in_e``) or in tau.  Returns x, v at x
+    P = 0 below the root x_root, in e (``in_e``) or in tau (x_exp = exp(-x) if known,
+    else NaN: it serves the first step only).  Returns x, v at x
     (the peak's; NaN for the root), whether the last step was certified, and
     u, e and the step d of the last step (the state at x is that state moved by d)."""
     ok = False
