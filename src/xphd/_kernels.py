@@ -1128,24 +1128,28 @@ def _solve_fast(s, a, mass_bar, table):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _solved(s, a, mass_bar, fast):
-    """H_mf, ln(H_mf - s), H_m at peak, peak F_S, ln(peak F_S) from the fast path's
-    answer, or the iterations where it has none."""
-    ok, h_mf, t_mf, h_p, t_p, force, log_force = fast
-    if not ok:
-        h_mf, t_mf, h_p, t_p, force, log_force = _solve_iterative(s, a, mass_bar)
-    return h_mf, t_mf, h_p, force, log_force
+def _solved(s, a, mass_bar, prepared):
+    """H_mf, ln(H_mf - s), u_mf, H_m at peak, peak F_S, ln(peak F_S) from
+    :func:`_solve_prepared`'s answer, or the iterations where it has none; the
+    logarithms may still be NaN, left to :func:`_or_log`."""
+    ok, h_mf, t_mf, u_mf, h_p, _, force, log_force = prepared
+    if not ok:  # u_mf is NaN then: _or_log keeps the iterations' ln gap
+        h_mf, t_mf, h_p, _, force, log_force = _solve_iterative(s, a, mass_bar)
+    return h_mf, t_mf, u_mf, h_p, force, log_force
 
 
 @njit(cache=True, error_model="numpy")
 def _solve_one(s, a, mass_bar, table):
     """H_mf, ln(H_mf - s), H_m at peak, peak F_S, ln(peak F_S) for one point."""
-    return _solved(s, a, mass_bar, _solve_fast(s, a, mass_bar, table))
+    log_one_s, r_s, tau, tau_p, x, x_p = _prepare(s, a, mass_bar, table)
+    h_mf, t_mf, u_mf, h_p, force, log_force = _solved(s, a, mass_bar, _solve_prepared(
+        s, a, mass_bar, log_one_s, r_s, tau, tau_p, x, x_p))
+    return h_mf, _or_log(t_mf, u_mf), h_p, force, _or_log(log_force, force)
 
 
 # points per chunk of _solve_many: the guesses' stages run as loops over a chunk
-# (the coordinates' logs and the exps vectorise there; the interpolation, a
-# gather, runs as a tight scalar loop), then each point is solved
+# (the coordinates' logs and the exps vectorise there; the interpolation runs as
+# its own loop), then each point is solved
 _CHUNK = 256
 
 
@@ -1167,12 +1171,10 @@ def _solve_chunk(s, a, mass_bar, table, h_final, log_gap, h_peak, force, log_for
         tau[i], tau_p[i], x[i], x_p[i] = _guessed_state(root[i], gap[i], deep_tau[i])
     u_mf = x1
     for i in range(n):
-        ok, h_final[i], log_gap[i], u_mf[i], h_peak[i], _, force[i], log_force[i] = \
+        h_final[i], log_gap[i], u_mf[i], h_peak[i], force[i], log_force[i] = _solved(
+            s[i], a[i], mass_bar[i],
             _solve_prepared(s[i], a[i], mass_bar[i], log_one_s[i], r_s[i], tau[i], tau_p[i],
-                            x[i], x_p[i])
-        if not ok:
-            h_final[i], log_gap[i], h_peak[i], _, force[i], log_force[i] = _solve_iterative(
-                s[i], a[i], mass_bar[i])
+                            x[i], x_p[i]))
     for i in range(n):
         log_gap[i] = _or_log(log_gap[i], u_mf[i])
         log_force[i] = _or_log(log_force[i], force[i])
