@@ -19,7 +19,7 @@ SOURCE = Path(__file__).resolve().parent.parent / "src" / "xphd"
 #: ``__init__`` (the facade: lazy, by name) sits outside.
 ROOMS = {
     "base": {"errors", "quantities", "domain", "liquids", "standards", "validity",
-             "filelock", "interrupt"},
+             "filelock", "interrupt", "catalogue"},
     "study": {"study", "shapes", "templates"},
     "solver": "package",
     "design": {"design"},
@@ -44,7 +44,7 @@ def _room(module):
     if ROOMS.get(head) == "package":
         return head
     return next((room for room, members in ROOMS.items()
-                 if members != "package" and module in members), None)
+                 if members != "package" and head in members), None)
 
 
 def _modules():
@@ -250,10 +250,54 @@ def test_the_facade_names_stay_functions():
     subprocess.run([sys.executable, "-c", code], check=True)
 
 
-def test_the_study_knows_the_solver_laws():
-    """[layer] permeability is parsed in the study room, which does not import the solver:
-    its list of laws is the reference solver's."""
-    from xphd.solver._reference import LAWS
-    from xphd.study import PERMEABILITY_LAWS
+def test_the_solvers_implement_the_catalogue_laws():
+    """Every law the catalogue declares is the reference solver's: the same records, and
+    each law's pole order is its solver branch's."""
+    from xphd.catalogue import law_named, permeability_laws
+    from xphd.solver import _reference
 
-    assert PERMEABILITY_LAWS == tuple(LAWS)
+    assert tuple(_reference.LAWS) == permeability_laws()
+    for name in permeability_laws():
+        law = law_named(name)
+        assert _reference.LAWS[name] is law
+        assert _reference._pole_order(law.code) == law.pole_order
+
+
+#: Names that the catalogue declares once (issue 25): a law's, a shape's, an output's.
+CATALOGUE_NAMES = ("davies", "kozeny-carman", "sphere", "disc", "strip", "cylinder",
+                   "hic15", "hic36")
+
+
+def _string_literals():
+    """{name: files whose code (not docstrings) holds it as a whole string literal}."""
+    found = {name: set() for name in CATALOGUE_NAMES}
+    for path in sorted(SOURCE.rglob("*.py")):
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        docstrings = {id(node.body[0].value) for node in ast.walk(tree)
+                      if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef,
+                                           ast.AsyncFunctionDef))
+                      and node.body and isinstance(node.body[0], ast.Expr)
+                      and isinstance(node.body[0].value, ast.Constant)}
+        for node in ast.walk(tree):
+            if (isinstance(node, ast.Constant) and node.value in found
+                    and id(node) not in docstrings):
+                found[node.value].add(path.relative_to(SOURCE).as_posix())
+    return found
+
+
+def test_each_name_is_declared_once():
+    """A law's, shape's or output's name is a string literal in its catalogue entry and at
+    most one solver that implements it; every other module asks the catalogue."""
+    for name, files in _string_literals().items():
+        catalogue = {f for f in files if f.startswith("catalogue/")}
+        assert len(catalogue) >= 1, (name, files)
+        assert len(files) <= 2, (name, sorted(files))
+        assert all(f.startswith(("catalogue/", "solver/")) for f in files), (name, files)
+
+
+def test_standard_gravity_is_written_once():
+    """9.80665 m/s^2 is declared once (xphd.catalogue.constants); the rest import it."""
+    holders = [path.relative_to(SOURCE).as_posix() for path in sorted(SOURCE.rglob("*.py"))
+               if "9.80665" in path.read_text(encoding="utf-8")]
+    assert holders == ["catalogue/constants.py"]
+

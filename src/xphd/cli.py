@@ -11,6 +11,7 @@ import traceback
 from pathlib import Path
 
 from . import __version__
+from .catalogue import HIC15, INJURY_CRITERIA
 from .errors import InputError, XphdError, without_secrets
 from .quantities import format_si as _fmt
 
@@ -186,8 +187,9 @@ def _print_load_cases(record):
             if changed and case["passes"]:
                 verdict = f"passes {std['preset']} with changes"
             hic = case.get("injury", {})
-            hic_text = (f" (HIC15 {_number(hic['hic15']['value'])}, HIC36 "
-                        f"{_number(hic['hic36']['value'])})" if hic.get("hic15") else "")
+            hic_text = (" (" + ", ".join(f"{c.label} {_number(hic[c.name]['value'])}"
+                                         for c in INJURY_CRITERIA.values()) + ")"
+                        if hic.get(HIC15.name) else "")
             print(f"load case {case['name']!r}: {verdict}{hic_text}")
             for row in case["limits"]:
                 margin = row["margin"]
@@ -323,7 +325,7 @@ def cmd_pareto(args):
     trials = None if args.trials is None else _whole_number(args.trials, "--trials", 1)
     _refuse_too_many_trials(trials)
     study = _loaded(load_study(args.study))
-    study.require_kozeny_carman("pareto")
+    study.require_supported("pareto")
     out = _out_folder(args.out, Path("results") / study.name)
     record = run_pareto(study, out_dir=out, points=points, trials=trials,
                         storage_url=args.storage)
@@ -482,7 +484,7 @@ def cmd_recommend(args):
     from .study import load_study
 
     study = _loaded(load_study(args.study))
-    study.require_kozeny_carman("recommend")
+    study.require_supported("recommend")
     out = _out_folder(args.out, Path("results") / study.name)
     rec = recommend(study, out, progress=not args.quiet, storage_url=args.storage,
                     new=args.new)
@@ -551,7 +553,7 @@ def cmd_fit(args):
     from .study import DESIGN_VARIABLES, load_study
 
     study = _loaded(load_study(args.study))
-    study.require_kozeny_carman("fit")
+    study.require_supported("fit")
     design = _parsed_design(args.design)
     given = tuple(design)  # on the command line (a measurements column may not repeat one)
     for name in DESIGN_VARIABLES:
@@ -721,7 +723,7 @@ def cmd_sensitivity(args):
     from .study import load_study
 
     study = _loaded(load_study(args.study))
-    study.require_kozeny_carman("sensitivity")
+    study.require_supported("sensitivity")
     if args.format not in ("table", "json"):
         raise CommandError(f"--format {args.format}: expected table or json")
     try:

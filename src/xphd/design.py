@@ -11,6 +11,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
+from .catalogue import FORCHHEIMER, SPHERE, STANDARD_GRAVITY, law_named, refusal
+from .catalogue import DEFAULT_LAW as _DEFAULT_LAW
 from .solver.validate import check_range, check_scalar, is_scalar
 from .domain import BOTTOM_OUT_POROSITY, FORCHHEIMER_DOMAIN, check_domain
 from .errors import InputError
@@ -64,7 +66,7 @@ class DesignResult:
     peak_force : peak impact force F_S [N] (inf past the double range).
     log_peak_force : ln(peak_force / 1 N), always finite.
     peak_acceleration : peak deceleration of the impactor, peak_force / M [m/s^2]
-        (divide by g0 = 9.80665 m/s^2 for "g").
+        (divide by the standard gravity g0 for "g").
     final_thickness : h_mf, the layer thickness where the ball stops [m].
     stroke : h_0 - h_mf, how far the ball travels into the layer [m].
     peak_thickness : layer thickness at the force peak [m].
@@ -224,30 +226,25 @@ def _scalar_contact_radius(radius, anvil_radius):
     return float(_checked_contact_radius(radius, anvil_radius))
 
 
-#: Davies's permeability scale d_f^2 / 64 is D = d_f^2 / (16 k) of eq. (6) at this k, so
-#: the groups of :func:`_groups` (D, M_bar, the force scale) serve both laws.
-_DAVIES_SCALE_K = 4.0
+def _law(permeability, hic_window):
+    """The catalogue's law of ``permeability``; InputError for an unknown name, and for a
+    HIC asked of a law the fast kernels do not solve (only they compute it).  A law
+    without a free factor has a scale D = d_f^2 / (16 k) at its ``scale_kozeny_k``, so the
+    groups of :func:`_groups` (D, M_bar, the force scale) serve every law."""
+    try:
+        law = law_named(permeability)
+    except ValueError as exc:
+        raise InputError(str(exc)) from None
+    if hic_window is not None and not law.fast:
+        raise InputError(f"hic_window: {refusal(law, output='the Head Injury Criterion')}")
+    return law
 
 
-def _is_davies(permeability, hic_window):
-    """Whether ``permeability`` names Davies's law; InputError for an unknown name, and for
-    a HIC asked of Davies (only the fast kernels compute it)."""
-    if permeability == "kozeny-carman":
-        return False
-    if permeability != "davies":
-        raise InputError(f"permeability = {permeability!r} is not a known law; expected "
-                         "kozeny-carman or davies")
-    if hic_window is not None:
-        raise InputError("hic_window: the Head Injury Criterion is computed for "
-                         "permeability = 'kozeny-carman' only (the fast kernels)")
-    return True
-
-
-def _davies_stroke_maxima(sigma0, alpha_bar, mass_bar, scale):
-    """(ln max centre pressure bar, ln max edge flux, phi at H = 1 [m^2]) under Davies's
-    law, by the reference solver (about 50 us a design)."""
-    log_centre, log_flux = reference_stroke_maxima(sigma0, alpha_bar, mass_bar, "davies")
-    return log_centre, log_flux, scale * permeability_over_scale("davies", sigma0)
+def _reference_stroke_maxima(law, sigma0, alpha_bar, mass_bar, scale):
+    """(ln max centre pressure bar, ln max edge flux, phi at H = 1 [m^2]) under a law the
+    fast kernels do not solve, by the reference solver (about 50 us a design)."""
+    log_centre, log_flux = reference_stroke_maxima(sigma0, alpha_bar, mass_bar, law.name)
+    return log_centre, log_flux, scale * permeability_over_scale(law.name, sigma0)
 
 
 def _has_inertia(forchheimer, hic_window):
@@ -268,7 +265,7 @@ def evaluate_design(*, sigma0, thickness, fibre_diameter, mass, radius=None, vel
                     viscosity, kozeny_k, alpha_bar, anvil_radius=math.inf,
                     fibre_density=FIBRE_DENSITY, liquid_density=LIQUID_DENSITY,
                     bottom_out_porosity=BOTTOM_OUT_POROSITY, hic_window=None,
-                    stroke_maxima=True, permeability="kozeny-carman", shape=None,
+                    stroke_maxima=True, permeability=_DEFAULT_LAW, shape=None,
                     forchheimer=0.0):
     """Peak force, final thickness and the rest of what a layer design achieves.
 
@@ -346,15 +343,13 @@ def evaluate_design(*, sigma0, thickness, fibre_diameter, mass, radius=None, vel
         See its attributes for units.  Scalars in, numpy scalars out.
     """
     if shape is not None:
-        if shape.shape != "sphere":
-            if _has_inertia(forchheimer, None):
-                raise InputError(f"forchheimer = {forchheimer!r}: the {shape.shape} is "
-                                 "modelled with Darcy's law only; Forchheimer drag is "
-                                 "solved for the sphere")
-            if _is_davies(permeability, None):  # an unknown law is refused there
-                raise InputError(f"permeability = {permeability!r}: the {shape.shape} is "
-                                 "modelled with Kozeny-Carman's law (eq. 6) only; Davies's "
-                                 "law is solved for the sphere")
+        if shape.shape != SPHERE.name:
+            why = _has_inertia(forchheimer, None) and refusal(FORCHHEIMER, shape=shape.shape)
+            if why:
+                raise InputError(f"forchheimer = {forchheimer!r}: {why}")
+            why = refusal(_law(permeability, None), shape=shape.shape)  # an unknown: there
+            if why:
+                raise InputError(f"permeability = {permeability!r}: {why}")
             return _evaluate_shape(
                 shape, sigma0=sigma0, thickness=thickness, fibre_diameter=fibre_diameter,
                 mass=mass, radius=radius, velocity=velocity, viscosity=viscosity,
@@ -366,9 +361,9 @@ def evaluate_design(*, sigma0, thickness, fibre_diameter, mass, radius=None, vel
     elif radius is None:
         raise InputError("radius: the sphere's radius [m] is required (or give a shape)")
     inertial = _has_inertia(forchheimer, hic_window)
-    davies = _is_davies(permeability, None if inertial else hic_window)
-    if davies:  # kozeny_k's values are not used, its shape still broadcasts
-        kozeny_k = np.full(np.shape(kozeny_k), _DAVIES_SCALE_K)
+    law = _law(permeability, None if inertial else hic_window)
+    if law.scale_kozeny_k is not None:  # kozeny_k's values are not used, its shape broadcasts
+        kozeny_k = np.full(np.shape(kozeny_k), law.scale_kozeny_k)
     scalar = all(is_scalar(x) for x in (sigma0, thickness, fibre_diameter, mass, radius,
                                            velocity, viscosity, kozeny_k, alpha_bar,
                                            anvil_radius, fibre_density, liquid_density))
@@ -386,12 +381,12 @@ def evaluate_design(*, sigma0, thickness, fibre_diameter, mass, radius=None, vel
                                                        stroke_maxima)
         phi0 = d * permeability_over_scale(permeability, s)
     else:
-        sol = solve_impact(s, a, mbar, method="reference", permeability="davies") \
-            if davies else solve_impact(s, a, mbar)
+        sol = solve_impact(s, a, mbar) if law.fast else \
+            solve_impact(s, a, mbar, method="reference", permeability=law.name)
     if stroke_maxima:
         if not inertial:
             log_centre, log_flux, phi0 = (
-                _davies_stroke_maxima(s, a, mbar, d) if davies else (
+                _reference_stroke_maxima(law, s, a, mbar, d) if not law.fast else (
                     log_max_centre_pressure_bar(s, a, mbar),
                     log_max_edge_flux_bar(s, a, mbar), d * (1.0 - s) ** 3 / (s * s)))
         # p_centre = (eta rho_i w0 / D) P_bar, in logarithms: finite where it overflows
@@ -600,7 +595,7 @@ def impact_history(*, sigma0, thickness, fibre_diameter, mass, radius=None, velo
     -------
     ImpactHistory
     """
-    if shape is not None and shape.shape != "sphere":
+    if shape is not None and shape.shape != SPHERE.name:
         _checked_shape_inputs(shape, radius, alpha_bar, anvil_radius, None)
         if int(points) < 10:
             raise ValueError(f"points = {int(points)} is outside the allowed range [10, inf)")
@@ -681,9 +676,6 @@ def impact_history(*, sigma0, thickness, fibre_diameter, mass, radius=None, velo
     )
 
 
-#: Standard gravity [m/s^2] (CGPM 1901): the "g" of injury criteria and test limits.
-STANDARD_GRAVITY = 9.80665
-
 
 def head_injury_criterion(*, sigma0, thickness, fibre_diameter, mass, radius, velocity,
                           viscosity, kozeny_k, alpha_bar, anvil_radius=math.inf,
@@ -691,7 +683,8 @@ def head_injury_criterion(*, sigma0, thickness, fibre_diameter, mass, radius, ve
     """The Head Injury Criterion of the impactor's deceleration [1].
 
     HIC = max over t1 < t2, t2 - t1 <= ``window`` of
-    (t2 - t1) [ (1 / (t2 - t1)) int_t1^t2 a dt / g0 ]^2.5, with g0 = 9.80665 m/s^2.
+    (t2 - t1) [ (1 / (t2 - t1)) int_t1^t2 a dt / g0 ]^2.5, with g0 the standard gravity
+    (xphd.catalogue.STANDARD_GRAVITY).
     Here int a dt = w(t1) - w(t2): the velocity of eq. (17) along the stroke, and the
     time t(H) = (h0/w0) int_H^1 dH'/v(H') by Gauss-Legendre in ln(H - H_mf), so no
     signal is sampled or differentiated (:func:`xphd.solver.impact.head_injury_of_impact`;

@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 from .domain import BOTTOM_OUT_PERCENT
 
+from .catalogue import STANDARD_GRAVITY  # m/s^2: the "g" of test standards
+
 __all__ = ["Quantity", "QUANTITIES", "units_of", "unit_registry", "format_si", "si_prefix",
            "STANDARD_GRAVITY", "quantity_text_problem", "parse_quantity_text", "NUMBER_PATTERN"]
 
@@ -101,7 +103,6 @@ _UNIT = rf"{_FACTOR}(?:\s*[*/]?\s*{_FACTOR})*"
 _QUANTITY = re.compile(rf"^\s*(?:{NUMBER_PATTERN})\s*(?:{_UNIT})?\s*$")
 _MAX_TEXT = 200
 
-STANDARD_GRAVITY = 9.80665  # m/s^2 (CGPM 1901): the "g" of test standards
 _PREFIXED = {"m": [(1.0, "m"), (1e-3, "mm"), (1e-6, "um")],
              "N": [(1e6, "MN"), (1e3, "kN"), (1.0, "N")],
              "Pa": [(1e6, "MPa"), (1e3, "kPa"), (1.0, "Pa")],

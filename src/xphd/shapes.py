@@ -10,6 +10,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .catalogue import shape_named
+from .catalogue.shapes import FLAT_LIFT, FLAT_SHAPES, SHAPE_SIZES
+from .catalogue.shapes import SHAPES as _RECORDS
 from .domain import ANVILS, EDGE_ANVILS, MODEL_DOMAIN
 from .errors import DomainError, InputError
 
@@ -17,15 +20,10 @@ __all__ = ["SHAPES", "FLAT_SHAPES", "SHAPE_SIZES", "FLAT_LIFT", "Impactor", "for
            "mass_bar", "check_shape_mass_bar", "ANVILS", "EDGE_ANVILS", "edge_radii",
            "edge_equivalent_radius", "edge_anvil_radius"]
 
-#: Impactor shapes; "sphere" is docs/model.md's (xphd's kernels), the rest are here.
-SHAPES = ("sphere", "disc", "strip", "cylinder")
-#: Shapes with a uniform gap (closed forms, eqs. I10-I12).
-FLAT_SHAPES = ("disc", "strip")
-#: The sizes each shape takes (all required) [m].
-SHAPE_SIZES = {"sphere": ("radius",), "disc": ("radius",), "strip": ("half_width", "length"),
-               "cylinder": ("radius", "length")}
-#: kappa of the flat shapes' lift g = kappa s^2 / u^3: pi/8 (disc, I5), 2/3 (strip, I7).
-FLAT_LIFT = {"disc": math.pi / 8.0, "strip": 2.0 / 3.0}
+#: Impactor shapes (xphd.catalogue.shapes): the sphere (docs/model.md's, xphd's kernels)
+#: first.  FLAT_SHAPES (a uniform gap), SHAPE_SIZES (the sizes each takes, all required
+#: [m]) and FLAT_LIFT (kappa of the flat lift g = kappa s^2 / u^3) are the catalogue's.
+SHAPES = tuple(_RECORDS)
 
 
 @dataclass(frozen=True)
@@ -69,7 +67,7 @@ class Impactor:
     @property
     def contact_size(self):
         """The size the layer's thickness must be small against: radius or half width [m]."""
-        return self.half_width if self.shape == "strip" else self.radius
+        return getattr(self, shape_named(self.shape).contact_size)
 
 
 def force_scale(impactor, viscosity, thickness, permeability_d):
@@ -89,13 +87,10 @@ def force_scale(impactor, viscosity, thickness, permeability_d):
         D = d_f^2 / (16 k) of eq. (6) [m^2].
     """
     eta, h0, d = (np.asarray(x, float) for x in (viscosity, thickness, permeability_d))
-    if impactor.shape == "disc":
-        return eta * impactor.radius ** 4 / (h0 * d)
-    if impactor.shape == "strip":
-        return eta * impactor.length * impactor.half_width ** 3 / (h0 * d)
-    if impactor.shape == "cylinder":
-        r = impactor.radius
-        return eta * impactor.length * r * np.sqrt(2.0 * r * h0) / d
+    scale = shape_named(impactor.shape).force_scale
+    if scale is not None:
+        sizes = {key: getattr(impactor, key) for key in SHAPE_SIZES[impactor.shape]}
+        return scale(eta, h0, d, sizes)
     raise InputError(f"impactor.shape: {impactor.shape!r} has no force scale here (the "
                      "sphere's is in xphd.design)")
 

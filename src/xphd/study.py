@@ -18,6 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .catalogue import (DEFAULT_LAW, FORCHHEIMER, INJURY_CRITERIA, SPHERE, STANDARD_GRAVITY,
+                        law_named, permeability_laws, refusal, shape_named)
 from .domain import DOMAIN_DESCRIPTIONS, FORCHHEIMER_DOMAIN, MODEL_DOMAIN
 from .errors import InputError
 from .shapes import ANVILS, EDGE_ANVILS, edge_anvil_radius, edge_equivalent_radius, edge_radii
@@ -31,7 +33,6 @@ __all__ = ["StudyError", "Study", "load_study", "parse_study", "parse_quantity",
            "uncertain_support", "check_uncertain_reference", "ln_mass_bar_range",
            "MAX_TRIALS", "WORK_LIMIT_SECONDS", "trials_refusal"]
 
-STANDARD_GRAVITY = 9.80665  # m/s^2
 SAMPLERS = ("tpe", "random", "cmaes", "qmc")
 DESIGN_VARIABLES = ("sigma0", "thickness", "fibre_diameter")
 SCENARIO_KEYS = ("mass", "velocity", "alpha_bar", "kozeny_k", "viscosity")
@@ -150,11 +151,11 @@ MIN_HIC_WINDOW = 1e-4
 #: The worst load case counts; every objective is minimised in its logarithm.
 OBJECTIVES = {name: (field, QUANTITIES[field].unit) for name, field in (
     ("peak_force", "peak_force"), ("peak_acceleration", "peak_acceleration"),
-    ("thickness", "thickness"), ("areal_mass", "areal_mass"), ("hic15", "hic"),
-    ("hic36", "hic"))}
+    ("thickness", "thickness"), ("areal_mass", "areal_mass"),
+    *((name, "hic") for name in INJURY_CRITERIA))}
 
 #: The HIC window of each HIC objective [s].
-HIC_OBJECTIVE_WINDOWS = {"hic15": 0.015, "hic36": 0.036}
+HIC_OBJECTIVE_WINDOWS = {c.name: c.window for c in INJURY_CRITERIA.values()}
 
 #: The scenario keys a [[load_case]] may override (velocity or drop_height).
 LOAD_CASE_KEYS = ("mass", "radius", "velocity", "drop_height", "viscosity", "temperature",
@@ -350,8 +351,8 @@ class Study:
 
     @property
     def permeability(self):
-        """The layer's permeability law, ``[layer] permeability`` (PERMEABILITY_LAWS)."""
-        return self.scenario.get("permeability") or PERMEABILITY_LAWS[0]
+        """The layer's permeability law, ``[layer] permeability`` (xphd.catalogue)."""
+        return self.scenario.get("permeability") or DEFAULT_LAW
 
     @property
     def forchheimer(self):
@@ -363,22 +364,19 @@ class Study:
         they are not the defaults (so that Kozeny-Carman studies with Darcy's law call
         everything exactly as before)."""
         law = self.permeability
-        out = {} if law == PERMEABILITY_LAWS[0] else {"permeability": law}
+        out = {} if law == DEFAULT_LAW else {"permeability": law}
         if self.forchheimer:
             out["forchheimer"] = self.forchheimer
         return out
 
-    def require_kozeny_carman(self, command):
-        """Refuse Davies's law and Forchheimer drag for a command not wired to the
-        reference solvers (one line)."""
-        if self.forchheimer:
-            raise StudyError(f"{self.path}: layer.forchheimer: Darcy-Forchheimer drag is "
-                             f"solved by xphd run and sweep only, for now; xphd {command} "
-                             "needs the fast Darcy kernels (remove the key)")
-        if self.permeability != PERMEABILITY_LAWS[0]:
-            raise StudyError(f"{self.path}: layer.permeability: {self.permeability!r} is "
-                             f"solved by xphd run and sweep only, for now; xphd {command} "
-                             "needs the fast Kozeny-Carman kernels (remove the key)")
+    def require_supported(self, command):
+        """Refuse (one line, composed by the catalogue) a drag or permeability law that
+        ``command`` does not solve."""
+        features = ([FORCHHEIMER] if self.forchheimer else []) + [law_named(self.permeability)]
+        for feature in features:
+            why = refusal(feature, command=command)
+            if why:
+                raise StudyError(f"{self.path}: {why}")
 
     def cases(self):
         """The load cases; a study without [[load_case]] is one case, "nominal"."""
@@ -543,7 +541,7 @@ def _parse_shape(reader, imp):
     the sizes it takes (xphd.shapes.SHAPE_SIZES), each refused in one line."""
     from .shapes import SHAPE_SIZES, SHAPES
 
-    shape = imp.get("shape", "sphere")
+    shape = imp.get("shape", SPHERE.name)
     if not isinstance(shape, str) or shape not in SHAPES:
         reader.fail("impactor.shape", f"must be one of {', '.join(SHAPES)}, got {shape!r}")
     wanted = SHAPE_SIZES[shape]
@@ -551,7 +549,7 @@ def _parse_shape(reader, imp):
         if key in imp and key not in wanted:
             reader.fail(f"impactor.{key}", f"a {shape} has no {key} (it takes "
                                            f"{' and '.join(wanted)})")
-    if shape == "sphere":
+    if shape == SPHERE.name:
         return None, None, _scalar_or_list(reader, "impactor", imp, "radius", reader.positive)
     sizes = {}
     for key in wanted:
@@ -620,23 +618,18 @@ def _parse_scenario(reader, data):
     return out
 
 
-#: The permeability laws of [layer] permeability (xphd.solver._reference.LAWS), the default first.
-PERMEABILITY_LAWS = ("kozeny-carman", "davies")
-#: Scenario and robustness value of kozeny_k that gives Davies's scale d_f^2 / 64 as
-#: D = d_f^2 / (16 k) (xphd.design._DAVIES_SCALE_K), for the M_bar check.
-_DAVIES_SCALE_K = 4.0
-#: What only the fast (Kozeny-Carman) kernels compute, refused with Davies's law.
+#: What only the fast (Kozeny-Carman) kernels compute, refused with the other solvers.
 _FAST_ONLY = {"constraints.max_hic": "the Head Injury Criterion"}
 
 
 def _parse_permeability(reader, layer):
-    """[layer] permeability: None for Kozeny-Carman (the default, so that existing studies
-    keep their hash) or "davies"."""
-    value = layer.get("permeability", PERMEABILITY_LAWS[0])
-    if not isinstance(value, str) or value not in PERMEABILITY_LAWS:
-        reader.fail("layer.permeability", f"must be one of {', '.join(PERMEABILITY_LAWS)}, "
-                                          f"got {value!r}")
-    return None if value == PERMEABILITY_LAWS[0] else value
+    """[layer] permeability: None for the default law (so that existing studies keep their
+    hash) or the name of a law of the catalogue."""
+    value = layer.get("permeability", DEFAULT_LAW)
+    laws = permeability_laws()
+    if not isinstance(value, str) or value not in laws:
+        reader.fail("layer.permeability", f"must be one of {', '.join(laws)}, got {value!r}")
+    return None if value == DEFAULT_LAW else value
 
 
 def _parse_forchheimer(reader, layer):
@@ -658,64 +651,60 @@ def _parse_forchheimer(reader, layer):
 def _check_forchheimer(reader, scenario, constraints, objectives, file_data):
     """Refuse what Forchheimer drag cannot take (one line): a shape other than the
     sphere, and the HIC (computed by the fast Darcy kernels only)."""
-    if scenario["shape"] is not None:
-        reader.fail("layer.forchheimer", f"Forchheimer drag is solved for the sphere only; "
-                                         f"a {scenario['shape']} takes Darcy's law")
-    _refuse_fast_only(reader, constraints, objectives, file_data,
-                      "layer.forchheimer is solved by the Forchheimer solver",
-                      "Darcy's law (forchheimer = 0)")
+    why = refusal(FORCHHEIMER, shape=scenario["shape"])
+    if why:
+        reader.fail("layer.forchheimer", why)
+    _refuse_fast_only(reader, constraints, objectives, file_data, FORCHHEIMER)
 
 
 def _check_swept_forchheimer(reader, scenario, sweep):
     """Refuse what a sweep over C_F cannot take (one line): a shape other than the sphere,
     and ``[sweep] hic`` with inertia (the HIC is the Darcy kernels')."""
-    if scenario["shape"] is not None:
-        reader.fail("sweep.forchheimer", f"Forchheimer drag is solved for the sphere only; "
-                                         f"a {scenario['shape']} takes Darcy's law")
+    why = refusal(FORCHHEIMER, shape=scenario["shape"])
+    if why:
+        reader.fail("sweep.forchheimer", why)
     if sweep["hic"] and any(sweep["forchheimer"]):
         reader.fail("sweep.hic", "the HIC is computed with Darcy's law only: drop it or "
                                  "sweep.forchheimer")
 
 
-def _check_davies(reader, data, constraints, objectives, file_data):
-    """Refuse what Davies's law cannot take: a Kozeny-Carman factor (it has none) and the
-    outputs that only the fast kernels compute (``file_data``: the file before a
-    standard's preset, to say which of them the preset set)."""
+def _check_law(reader, law, data, constraints, objectives, file_data):
+    """Refuse what a law other than Kozeny-Carman's cannot take: a Kozeny-Carman factor
+    (when it has none) and the outputs that only the fast kernels compute (``file_data``:
+    the file before a standard's preset, to say which of them the preset set)."""
     given = [f"{section}.kozeny_k" for section in ("layer", "robustness", "uncertainty")
              if "kozeny_k" in data.get(section, {})]
     given += [f"load_case[{i}].kozeny_k" for i, case in enumerate(data.get("load_case", []))
               if "kozeny_k" in case]
-    if given:
-        reader.fail(given[0], "is Kozeny-Carman's factor; layer.permeability = 'davies' has "
-                              "none: remove it")
-    _refuse_fast_only(reader, constraints, objectives, file_data,
-                      "layer.permeability = 'davies' is solved by the reference solver",
-                      "Kozeny-Carman's law")
+    if given and law.scale_kozeny_k is not None:
+        reader.fail(given[0], f"is Kozeny-Carman's factor; layer.permeability = "
+                              f"{law.name!r} has none: remove it")
+    if not law.fast:
+        _refuse_fast_only(reader, constraints, objectives, file_data, law)
 
 
-def _refuse_fast_only(reader, constraints, objectives, file_data, solved_by, instead):
-    """Refuse (one line) the limits and objectives only the fast Darcy Kozeny-Carman
-    kernels compute (_FAST_ONLY, the HIC objectives), naming ``solved_by`` and, for a
-    standard's limit, what to use ``instead``."""
+def _refuse_fast_only(reader, constraints, objectives, file_data, feature):
+    """Refuse (one line, composed by the catalogue) the limits and objectives only the
+    fast Darcy Kozeny-Carman kernels compute (_FAST_ONLY, the HIC objectives) under
+    ``feature`` (a law or drag law of the catalogue), saying for a standard's limit what
+    to use instead."""
     for key, what in _FAST_ONLY.items():
         if key.split(".")[1] in constraints:
             section, name = key.split(".")
             preset = (file_data.get("standard")
                       if name not in file_data.get(section, {}) else None)
             where = f"{key} (set by standard {preset!r})" if preset else key
-            reader.fail(where, f"{solved_by}, which does not compute {what}"
-                               + (f"; the standard limits it: use {instead}"
-                                  if preset else ""))
+            reader.fail(where, refusal(feature, output=what, preset=bool(preset)))
     for name in objectives:
         if name in HIC_OBJECTIVE_WINDOWS:
-            reader.fail("objective.minimise", f"{name!r}: {solved_by}, which does not "
-                        "compute the HIC")
+            reader.fail("objective.minimise",
+                        f"{name!r}: {refusal(feature, output='the HIC')}")
 
 
-def _davies_scale(scenario, robustness, load_cases):
+def _law_scale(law, scenario, robustness, load_cases):
     """The scenario, robustness and load cases with kozeny_k set to the value whose
-    D = d_f^2 / (16 k) is Davies's scale, for the M_bar check of the verified domain."""
-    k = _DAVIES_SCALE_K
+    D = d_f^2 / (16 k) is the law's scale, for the M_bar check of the verified domain."""
+    k = law.scale_kozeny_k
     cases = tuple(replace(c, kwargs={**c.kwargs, "kozeny_k": k}) for c in load_cases)
     return (dict(scenario, kozeny_k=k), dict(robustness, kozeny_k=(k, k)), cases)
 
@@ -1359,10 +1348,11 @@ def _extremes(values):
     return min(values), max(values)
 
 
-#: M_bar's description for a study on Davies's law (its scale has no kozeny_k).
-_DAVIES_MASS_BAR = ("dimensionless mass M_bar = M D w0 / (eta rho_i^2 h0^2), D = d_f^2 / 64 "
-                    "(Davies's law): made of mass, velocity, fibre_diameter, viscosity, radius "
-                    "and thickness")
+def _law_mass_bar(law):
+    """M_bar's description for a study on a law whose scale has no kozeny_k."""
+    return (f"dimensionless mass M_bar = M D w0 / (eta rho_i^2 h0^2), {law.scale} "
+            f"({law.label}): made of mass, velocity, fibre_diameter, viscosity, radius "
+            "and thickness")
 
 
 def ln_mass_bar_range(spans):
@@ -1383,7 +1373,7 @@ def ln_mass_bar_range(spans):
     return ln_lowest, ln_highest
 
 
-def _check_mass_bar(reader, scenario, box, sweep, robustness, load_cases=(), davies=False):
+def _check_mass_bar(reader, scenario, box, sweep, robustness, load_cases=(), law=None):
     """Refuse a study whose designs reach M_bar outside the verified domain.
 
     M_bar = M d_f^2 w0 / (16 k eta rho_i^2 h0^2) is monotone in every input, so its
@@ -1420,9 +1410,9 @@ def _check_mass_bar(reader, scenario, box, sweep, robustness, load_cases=(), dav
             ends.append("below it at the smallest fibre_diameter, mass and velocity with the "
                         "largest thickness, kozeny_k, viscosity and radius")
         described = DOMAIN_DESCRIPTIONS["mass_bar"]
-        if davies:  # its kozeny_k is a stand-in for Davies's scale, not the user's
+        if law is not None:  # its kozeny_k is a stand-in for the law's scale, not the user's
             ends = [e.replace(" kozeny_k,", "") for e in ends]
-            described = _DAVIES_MASS_BAR
+            described = _law_mass_bar(law)
         reader.fail("design", f"M_bar spans [{lowest:.3g}, {highest:.3g}] over the study's "
                               f"designs and scenarios, beyond the model's verified domain "
                               f"[{low:g}, {high:g}] ({' and '.join(ends)}; "
@@ -1430,9 +1420,8 @@ def _check_mass_bar(reader, scenario, box, sweep, robustness, load_cases=(), dav
 
 
 #: What only the sphere has (xphd.solver.impactors): constraint or objective -> why.
-_SPHERE_ONLY = {"max_hic": "the HIC is computed for the sphere only",
-                "hic15": "the HIC is computed for the sphere only",
-                "hic36": "the HIC is computed for the sphere only"}
+_SPHERE_ONLY = {name: "the HIC is computed for the sphere only"
+                for name in ("max_hic", *INJURY_CRITERIA)}
 _FLAT_ONLY_MISSING = {"max_footprint_ratio": "a flat face has no parabolic footprint"}
 
 
@@ -1478,13 +1467,11 @@ def _shape_rules(reader, data, scenario, constraints, objectives, robustness, lo
         warnings.append(f"backing.alpha_bar: a {shape} is modelled on a rigid backing only "
                         f"(docs/impactors.md): alpha_bar = {max(plastic + [0.0]):g} is "
                         "replaced by 0 (and so is any robustness range of alpha_bar)")
-    if shape == "strip":
-        sizes = scenario["shape_sizes"]
-        if sizes["length"] < 5.0 * sizes["half_width"]:
-            warnings.append(f"impactor.length: {sizes['length']:g} m is not long against "
-                            f"the half width {sizes['half_width']:g} m: the strip's 1-D flow "
-                            "across the width (eq. I6) neglects the flow out of its ends, "
-                            "so it overestimates the force")
+    record = shape_named(shape)
+    if record.size_warning is not None:
+        warning = record.size_warning(scenario["shape_sizes"])
+        if warning:
+            warnings.append(warning)
     scenario = dict(scenario, alpha_bar=0.0)
     load_cases = tuple(replace(c, kwargs=dict(c.kwargs, alpha_bar=0.0)) for c in load_cases)
     return scenario, dict(robustness, alpha_bar=(0.0, 0.0)), load_cases, tuple(warnings)
@@ -1675,15 +1662,17 @@ def parse_study(text: str, path: str | os.PathLike = "<study>") -> Study:
         _check_forchheimer(reader, scenario, constraints, objectives, file_data)
     if sweep["forchheimer"] is not None:
         _check_swept_forchheimer(reader, scenario, sweep)
-    if scenario["permeability"] == "davies":
-        if scenario["shape"] is not None:
-            reader.fail("layer.permeability", f"Davies's law is solved for the sphere only; "
-                                              f"a {scenario['shape']} takes kozeny-carman")
-        _check_davies(reader, data, constraints, objectives, file_data)
-        scaled, scaled_robustness, scaled_cases = _davies_scale(scenario, robustness,
-                                                                load_cases)
+    law = law_named(scenario["permeability"] or DEFAULT_LAW)
+    if law.name != DEFAULT_LAW:
+        why = refusal(law, shape=scenario["shape"])
+        if why:
+            reader.fail("layer.permeability", why)
+        _check_law(reader, law, data, constraints, objectives, file_data)
+    if law.scale_kozeny_k is not None:
+        scaled, scaled_robustness, scaled_cases = _law_scale(law, scenario, robustness,
+                                                             load_cases)
         _check_mass_bar(reader, scaled, box, sweep, scaled_robustness, scaled_cases,
-                        davies=True)
+                        law=law)
     elif scenario["shape"] is None:
         _check_mass_bar(reader, scenario, box, sweep, robustness, load_cases)
     else:

@@ -16,6 +16,8 @@ import math
 from dataclasses import dataclass
 
 # numba-free: study files use davies_kozeny_k
+from .catalogue import DEFAULT_LAW, SPHERE, law_named
+from .catalogue.shapes import NOT_APPLICABLE, SHAPE_BREAKS
 from .domain import BOTTOM_OUT_PERCENT, BOTTOM_OUT_POROSITY
 
 if TYPE_CHECKING:  # annotations only
@@ -118,11 +120,6 @@ EDGE_DIAGNOSTIC = Diagnostic(
     "docs/kerbstone.md (K1) no longer describes the anvil")
 
 
-#: The least initial porosity Davies's correlation is taken on (a solid fraction up to
-#: 0.3: the range commonly quoted for Davies's 1952 fits, not verified in the paper here).
-DAVIES_MIN_POROSITY = 0.7
-
-
 def _number(value):
     value = float(value)
     if math.isfinite(value):
@@ -130,25 +127,9 @@ def _number(value):
     return "nan" if math.isnan(value) else ("inf" if value > 0 else "-inf")
 
 
-#: Diagnostics that do not apply to an impactor shape (xphd.solver.impactors): code -> why.
-NOT_APPLICABLE = {
-    "disc": {"footprint": "a flat disc has a uniform gap, no parabolic footprint"},
-    "strip": {"footprint": "a flat strip has a uniform gap, no parabolic footprint"},
-}
-
-
-#: What breaks past a limit for an impactor shape, where the sphere's sentence would
-#: name the ball (xphd.solver.impactors; docs/impactors.md): shape -> code -> sentence.
-_THIN = ("the layer is not thin against the {size}: the in-plane Darcy flow of eqs. "
-         "(I3)-(I7) of docs/impactors.md no longer describes it (the flow is not parallel "
-         "to the layer)")
-SHAPE_BREAKS = {
-    "disc": {"thin_layer": _THIN.format(size="disc's radius")},
-    "strip": {"thin_layer": _THIN.format(size="strip's half width")},
-    "cylinder": {"thin_layer": _THIN.format(size="cylinder's radius"),
-                 "footprint": "the footprint at the force peak is not small against the "
-                              "cylinder: the parabolic gap of eq. (I13) is off at its edge"},
-}
+#: NOT_APPLICABLE (diagnostics that do not apply to a shape: code -> why) and SHAPE_BREAKS
+#: (what breaks past a limit for a shape, where the sphere's sentence would name the ball)
+#: are the catalogue's (xphd.catalogue.shapes).
 
 
 #: The pore Reynolds number on sqrt(permeability) up to which the Forchheimer form is
@@ -158,7 +139,7 @@ FORCHHEIMER_MAX_REYNOLDS = 100.0
 
 
 def diagnose(outputs: Mapping[str, float], sigma0: float, kozeny_k: float | None = None,
-             permeability: str = "kozeny-carman", shape: str = "sphere",
+             permeability: str = DEFAULT_LAW, shape: str = SPHERE.name,
              edge: Mapping[str, float] | None = None,
              forchheimer: float = 0.0) -> list[dict]:
     """Every diagnostic of one design: value, limit, whether it holds, a sentence.
@@ -175,8 +156,9 @@ def diagnose(outputs: Mapping[str, float], sigma0: float, kozeny_k: float | None
     kozeny_k : float, optional
         The Kozeny-Carman k the design used (named in the permeability sentence) [-].
     permeability : str, optional
-        The layer's permeability law; with ``"davies"`` (the fibrous-mat law itself) the
-        ``permeability_law`` diagnostic, which is about Kozeny-Carman, holds.
+        The layer's permeability law (xphd.catalogue); with a law that declares its own
+        porosity range (Davies's fibrous-mat law) the ``permeability_law`` diagnostic,
+        which is about Kozeny-Carman, reads that range instead.
     shape : str, optional
         The impactor's shape (xphd.solver.impactors.SHAPES); a diagnostic that does not apply
         to it (:data:`NOT_APPLICABLE`: the footprint of a flat face) is reported with
@@ -212,20 +194,22 @@ def diagnose(outputs: Mapping[str, float], sigma0: float, kozeny_k: float | None
         value = values.get(d.quantity, math.nan)
         holds = None if math.isnan(value) else (
             value <= d.limit if d.kind == "max" else value >= d.limit)
-        davies = d.code == "permeability_law" and permeability == "davies" and holds is not None
+        own_range = (d.code == "permeability_law" and holds is not None
+                     and law_named(permeability).min_porosity is not None)
         sign = "<=" if d.kind == "max" else ">="
         why = NOT_APPLICABLE.get(shape, {}).get(d.code)
         if why:
             holds, value = None, math.nan
             message = f"{d.code}: not applicable: {why}"
-        elif davies:  # the limit is Kozeny-Carman's range; Davies's law has its own
-            holds = value >= DAVIES_MIN_POROSITY
-            message = (f"{d.code}: initial porosity {value:.3g} under Davies's fibrous-mat "
-                       "law (layer.permeability): " + (
+        elif own_range:  # the limit is Kozeny-Carman's range; the law has its own
+            law = law_named(permeability)
+            holds = value >= law.min_porosity
+            message = (f"{d.code}: initial porosity {value:.3g} under {law.description} "
+                       "(layer.permeability): " + (
                            "holds" if holds else
-                           f"below {DAVIES_MIN_POROSITY:g}, outside the solid fractions "
-                           f"(<= {1 - DAVIES_MIN_POROSITY:.1f}) the correlation was fitted "
-                           "on (commonly quoted for Davies 1952; not verified here)"))
+                           f"below {law.min_porosity:g}, outside the solid fractions "
+                           f"(<= {1 - law.min_porosity:.1f}) the correlation was fitted "
+                           f"on ({law.porosity_source})"))
         elif d.code == "darcy" and forchheimer > 0.0 and holds is not None:
             limit = FORCHHEIMER_MAX_REYNOLDS
             holds = value <= limit

@@ -25,6 +25,7 @@ from ..solver.impact import f_alpha_at_log_gap, solve_impact  # noqa: E402
 from ..solver.model import equivalent_radius, lift_force, lift_scale, pressure  # noqa: E402
 from ..search.optimize import grid_points, objective  # noqa: E402
 from ..search.recommend import CaseHistory  # noqa: E402
+from ..catalogue import INJURY_CRITERIA  # noqa: E402
 from ..quantities import STANDARD_GRAVITY, si_prefix  # noqa: E402
 from ..study import OBJECTIVES  # noqa: E402
 
@@ -103,7 +104,7 @@ def _log_um_axis(axis):
 
 _OBJECTIVE_LABELS = {"peak_force": "peak force", "peak_acceleration": "peak acceleration",
                      "thickness": "layer thickness", "areal_mass": "areal mass (imbibed)",
-                     "hic15": "HIC15", "hic36": "HIC36"}
+                     **{c.name: c.label for c in INJURY_CRITERIA.values()}}
 
 
 # --- recommendation ------------------------------------------------------------------
@@ -224,7 +225,7 @@ def recommendation_figures(out_dir, study, params, history, rigid, spread, alpha
 
 def _g_axis(ax, mass):
     """A right-hand axis reading a force axis in kN as the deceleration it gives the
-    impactor of ``mass`` [kg], in g0 (9.80665 m/s^2)."""
+    impactor of ``mass`` [kg], in g0 (the standard gravity, STANDARD_GRAVITY)."""
     scale = 1e3 / (mass * STANDARD_GRAVITY)  # kN -> g0
     right = ax.secondary_yaxis("right", functions=(lambda kn: kn * scale,
                                                    lambda g: g / scale))
@@ -266,7 +267,7 @@ def _acceleration_figure(path, full_study, params, history, case_histories):
         else:  # black: the case colours run through red
             ax.axhline(limit, color="black", lw=1.4, label=f"limit {limit:.4g} g")
     ax.set_xlabel("time since contact [ms]")
-    ax.set_ylabel("deceleration of the impactor [g0 = 9.80665 m/s^2]")
+    ax.set_ylabel(f"deceleration of the impactor [g0 = {STANDARD_GRAVITY:g} m/s^2]")
     ax.set_title(f"{full_study.name}: deceleration against time, every load case",
                  fontsize=10)
     ax.set_ylim(bottom=0.0)
@@ -467,7 +468,7 @@ def _fit_panel(ax, param, prof, result):
 
 _QUANTITY_LABELS = {"peak_force": "peak force", "peak_acceleration": "peak acceleration",
                     "thickness": "layer thickness", "areal_mass": "areal mass",
-                    "hic15": "HIC15", "hic36": "HIC36"}
+                    **{c.name: c.label for c in INJURY_CRITERIA.values()}}
 
 
 def _axis_scale(values, unit):

@@ -417,7 +417,7 @@ def fit_backing(study, design, measured, *, fit=("alpha_bar",), uncertainty=None
     dict
         See :func:`fit_tests`.
     """
-    study.require_kozeny_carman("fit")
+    study.require_supported("fit")
     test = DropTest(dict(design), dict(measured), dict(uncertainty or {}))
     return fit_tests(study, [test], fit=fit, confidence=confidence)
 
@@ -770,7 +770,7 @@ def fit_tests(study, tests, *, fit=("alpha_bar",), confidence=DEFAULT_CONFIDENCE
         among exact ones), ``interval_union`` (with several exact solutions: per
         parameter the union of their intervals, disjoint pieces), ``design`` (the single test's layer), ``fixed``.
     """
-    study.require_kozeny_carman("fit")
+    study.require_supported("fit")
     fit = tuple(fit)
     tests = list(tests)
     refusal = _too_many_tests("the drop tests", len(tests), fit)

@@ -39,6 +39,7 @@ from ..filelock import (ExclusiveLock, SharedLock, create_file, refuse_foreign,
 from ..interrupt import StopRequest
 from ..design import (BOTTOM_OUT_POROSITY, OUTPUT_UNITS, DesignResult, evaluate_design,
                       head_injury_criterion)
+from ..catalogue import INJURY_CRITERIA, SPHERE, law_named
 from ..errors import StorageError, XphdError, masked_url, without_secrets
 from ..quantities import units_of
 from ..validity import diagnose
@@ -498,8 +499,8 @@ def warm_up(study):
     first run's kernel compilation (announced by the solver) leaves no trial RUNNING."""
     from ..solver.impact import ensure_compiled
 
-    # Davies: the reference solver; the HIC over arrays only for a study that limits or
-    # minimises it (seconds to compile, which most studies never use)
+    # a law the fast kernels do not solve: the reference solver; the HIC over arrays only
+    # for a study that limits or minimises it (seconds to compile, which most never use)
     ensure_compiled(reference=bool(study.law_kwargs()), hic=study.hic_window is not None)
     low = {k: study.box[k][0] for k in DESIGN_VARIABLES}
     evaluate(study, {k: np.float64(v) for k, v in low.items()})
@@ -770,24 +771,24 @@ def _case_limits(study, result, cons, i):
 def _injury(params, study, case, result, i):
     """HIC15 and HIC36 of the design in one load case [1], with their windows (not for a
     bottomed-out design, where the model does not hold)."""
+    def none(note):
+        return {**dict.fromkeys(INJURY_CRITERIA), "note": note}
+
     if bool(result.bottomed_out[i]):
-        return {"hic15": None, "hic36": None, "note": "bottomed out: not computed"}
+        return none("bottomed out: not computed")
     if study.impactor is not None:
-        return {"hic15": None, "hic36": None,
-                "note": f"the HIC is computed for the sphere only, not for a "
-                        f"{study.impactor.shape}"}
+        return none(f"the HIC is computed for the sphere only, not for a "
+                    f"{study.impactor.shape}")
     if study.forchheimer:  # the HIC comes from the fast (Darcy) kernels only
-        return {"hic15": None, "hic36": None,
-                "note": f"not computed for layer.forchheimer = {study.forchheimer:g} "
-                        "(Darcy's law only)"}
-    if study.law_kwargs():  # the HIC comes from the fast (Kozeny-Carman) kernels only
-        return {"hic15": None, "hic36": None,
-                "note": f"not computed for layer.permeability = {study.permeability!r}"}
+        return none(f"not computed for layer.forchheimer = {study.forchheimer:g} "
+                    "(Darcy's law only)")
+    if not law_named(study.permeability).fast:  # the HIC: the fast kernels' only
+        return none(f"not computed for layer.permeability = {study.permeability!r}")
     design = {k: float(params.get(k, study.box[k][0])) for k in DESIGN_VARIABLES}
     kwargs = {k: v for k, v in case.kwargs.items() if k not in ("fibre_density",
                                                                  "liquid_density")}
     out = {}
-    for name, window in (("hic15", 0.015), ("hic36", 0.036)):
+    for name, window in ((c.name, c.window) for c in INJURY_CRITERIA.values()):
         got = head_injury_criterion(**design, **kwargs, window=window, with_window=True)
         out[name] = {"value": _jsonable(got.hic), "unit": "1",
                      "window": {"value": window, "unit": "s"},
@@ -823,9 +824,11 @@ def design_record(study, params, result, *, source, trials):
 
     def validity(i):
         return diagnose({k: getattr(result, k)[i] for k in OUTPUT_UNITS},
-                        design["sigma0"]["value"], cases[i].kwargs["kozeny_k"],
+                        design["sigma0"]["value"],
+                        law_named(study.permeability).scale_kozeny_k
+                        or cases[i].kwargs["kozeny_k"],
                         study.permeability,
-                        shape=study.impactor.shape if study.impactor else "sphere",
+                        shape=study.impactor.shape if study.impactor else SPHERE.name,
                         edge=cases[i].edge(), forchheimer=study.forchheimer)
 
     per_case = [{"name": c.name, "outputs": outputs(i),

@@ -1010,7 +1010,7 @@ def run_pareto(study, *, out_dir, points=DEFAULT_POINTS, trials=None, storage_ur
     dict
         The record written to pareto.json.
     """
-    study.require_kozeny_carman("pareto")
+    study.require_supported("pareto")
     if len(study.objectives) != 2:
         raise StudyError(f"{study.path}: objective.minimise: xphd pareto needs two objectives "
                          f"(minimise = [\"peak_force\", \"thickness\"]); the study names one "

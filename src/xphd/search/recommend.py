@@ -13,6 +13,7 @@ import numpy as np
 from scipy.optimize import minimize
 
 from .. import __version__
+from ..catalogue import hic_name
 from ..domain import BOTTOM_OUT_PERCENT, MODEL_DOMAIN
 from ..design import (BOTTOM_OUT_POROSITY, OUTPUT_UNITS, STANDARD_GRAVITY, evaluate_design,
                       impact_history)
@@ -352,7 +353,7 @@ class CaseHistory:
 def _case_histories(full_study, params, record):
     """The design's impact history in every load case (one scenario: the study's)."""
     out = []
-    which = "hic36" if full_study.hic_window == 0.036 else "hic15"
+    which = hic_name(full_study.hic_window)
     for case in record["load_cases"]:
         name = case["name"]
         study = full_study.for_case(name) if full_study.load_cases else full_study
@@ -380,7 +381,7 @@ def recommend(study, out_dir, *, progress=True, figures=None, storage_url=None, 
     recommendation.html's text (the report room's ``page.recommendation_page``, which
     embeds the figures), written with the rest of the set."""
     study.require_single_objective("recommend")  # two objectives: xphd pareto
-    study.require_kozeny_carman("recommend")  # histories and robustness: the fast kernels
+    study.require_supported("recommend")  # histories and robustness: the fast kernels
     out_dir = Path(out_dir)
     refuse_foreign([out_dir / name for name in RECOMMEND_FILES])  # before the work
     check_stored_storage(out_dir, storage_url, "recommend")

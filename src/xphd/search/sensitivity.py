@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
+from ..catalogue import SPHERE
 from ..design import BOTTOM_OUT_POROSITY, OUTPUT_UNITS, evaluate_design
 from ..errors import InputError
 from ..quantities import QUANTITIES
@@ -272,7 +273,7 @@ def run_sensitivity(study: Study, design: Mapping[str, float], *, method: str = 
         "indices": {input: {"S1", "S1_conf", "ST", "ST_conf"}}}``, plus "S2" for Sobol'),
         "probability_of_passing", "peak_force_quantiles" [N] and "warnings".
     """
-    study.require_kozeny_carman("sensitivity")  # the samples are the fast kernels'
+    study.require_supported("sensitivity")  # the samples are the fast kernels'
     design = {k: float(design[k]) for k in DESIGN_VARIABLES}
     dists = input_distributions(study, design)
     cases = study.cases()
@@ -365,7 +366,7 @@ def _outside_the_model(study, design, result, cases):
     checked = [{"name": c.name, "validity": diagnose(
         {k: getattr(nominal, k)[i] for k in OUTPUT_UNITS if k != "hic"}, design["sigma0"],
         c.kwargs["kozeny_k"], study.permeability,
-        shape=study.impactor.shape if study.impactor else "sphere", edge=c.edge())}
+        shape=study.impactor.shape if study.impactor else SPHERE.name, edge=c.edge())}
         for i, c in enumerate(cases)]
     notes += [f"the design is {line}" for line in broken_assumptions(checked)]
     return notes

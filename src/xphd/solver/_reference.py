@@ -43,66 +43,26 @@ its digits, and far below it gaps of 1e-700 are ordinary numbers z):
 """
 import math
 from collections import namedtuple
-from dataclasses import dataclass
-
 import numpy as np
 from . import _environment  # noqa: F401  (before Numba: its settings checked)
 from numba import njit
+
+from ..catalogue import PermeabilityLaw, law_named, permeability_laws
+from ..catalogue import laws as _laws
 
 __all__ = ["PermeabilityLaw", "LAWS", "KOZENY_CARMAN", "DAVIES", "law_named",
            "solve_arrays", "stroke_maxima_arrays", "permeability_over_scale",
            "pole_order", "lift_scale", "layer_factor", "regular_part", "flat_z",
            "stroke_grid"]
 
-#: Integer codes of the permeability laws inside the kernels.
-KOZENY_CARMAN = 0
-DAVIES = 1
+#: Integer codes of the permeability laws inside the kernels (the catalogue's records').
+KOZENY_CARMAN = _laws.KOZENY_CARMAN.code
+DAVIES = _laws.DAVIES.code
 
 
-@dataclass(frozen=True)
-class PermeabilityLaw:
-    """A permeability law phi(sigma) = D Phi(sigma) of the layer, sigma the local solid
-    fraction.
-
-    Attributes
-    ----------
-    name : str
-        Its name in study files (``[layer] permeability``).
-    code : int
-        Its integer code in the kernels.
-    scale : str
-        The permeability scale D that makes M_bar and the force scale [m^2].
-    pole_order : int
-        n in the integrand R(H) / (H - sigma0)^n: 1 when phi vanishes with the porosity.
-    source : str
-        Where the law comes from.
-    """
-
-    name: str
-    code: int
-    scale: str
-    pole_order: int
-    source: str
-
-
-LAWS = {
-    "kozeny-carman": PermeabilityLaw(
-        "kozeny-carman", KOZENY_CARMAN, "D = d_f^2 / (16 k)", 1,
-        "Kozeny-Carman, eq. (6) of the paper: phi = d_f^2 (1 - sigma)^3 / (16 k sigma^2)"),
-    "davies": PermeabilityLaw(
-        "davies", DAVIES, "D = d_f^2 / 64", 0,
-        "Davies, Proc. Instn Mech. Engrs 1B (1952) 185: "
-        "phi = d_f^2 / (64 sigma^1.5 (1 + 56 sigma^3))"),
-}
-
-
-def law_named(name):
-    """The :class:`PermeabilityLaw` of a name; ValueError naming the choices."""
-    try:
-        return LAWS[name]
-    except (KeyError, TypeError):
-        raise ValueError(f"permeability = {name!r} is not a known law; expected one of "
-                         + ", ".join(LAWS)) from None
+#: The laws are declared in the catalogue (xphd.catalogue.laws: name, code, scale, pole
+#: order, source); this solver implements each law's code.  ``LAWS`` is a view of it.
+LAWS = {name: law_named(name) for name in permeability_laws()}
 
 
 # --- the model interface: one branch per law ----------------------------------------

@@ -46,6 +46,12 @@ from numpy.polynomial import legendre
 from scipy.integrate import quad
 from scipy.optimize import brentq, minimize_scalar
 
+from ..catalogue import DEFAULT_LAW, law_named
+from ..catalogue import laws as _laws
+
+#: The laws' branches, by the catalogue's integer codes.
+_KOZENY_CARMAN, _DAVIES = _laws.KOZENY_CARMAN.code, _laws.DAVIES.code
+
 __all__ = ["ForchheimerSolution", "solve", "darcy_lift", "inertial_lift",
            "centre_pressure_parts", "reynolds_scale"]
 
@@ -62,9 +68,10 @@ _TAU_DEPTH = 50.0
 
 def _phi_over_scale(law, h, gap, s0):
     """Phi = phi / D at H (``gap`` = H - sigma0 passed apart: no cancellation) [-]."""
-    if law == "kozeny-carman":  # (1 - s)^3 / s^2 with s = sigma0 / H
+    code = law_named(law).code  # the law's branch (ValueError for an unknown name)
+    if code == _KOZENY_CARMAN:  # (1 - s)^3 / s^2 with s = sigma0 / H
         return gap ** 3 / (h * s0 * s0)
-    if law == "davies":
+    if code == _DAVIES:
         s = s0 / h
         return 1.0 / (s ** 1.5 * (1.0 + 56.0 * s ** 3))
     raise ValueError(f"permeability = {law!r} is not a known law")
@@ -187,6 +194,7 @@ class _Stroke:
 
     def __init__(self, law, s0, a, mass_bar, fo):
         self.law, self.s0, self.a, self.mass_bar, self.fo = law, s0, a, mass_bar, fo
+        self.pole = law_named(law).pole_order  # 1: phi vanishes with the porosity
         self.rate = fo / mass_bar
         z_flat = math.log(_FLAT_GAP * s0 / (1.0 - s0))
         self.z_end = -float(math.ceil(-z_flat))
@@ -247,7 +255,7 @@ class _Stroke:
         # below z_end: Q gap -> 0, I and E constant, F_bar gap constant
         slope = self._tail_slope()
         rest = 1.0 - self.g_top[-1]
-        if self.law == "kozeny-carman":  # G linear in z
+        if self.pole == 1:  # G linear in z
             return self.z_end - rest / slope
         below = math.exp(self.z_end) - rest / (slope * (1.0 - self.s0))  # G linear in gap
         return math.log(below) if below > 0.0 else -math.inf
@@ -256,7 +264,7 @@ class _Stroke:
         """-dG/dz (Kozeny-Carman) or -dG/dgap (Davies) below z_end [-]."""
         _, gap, _ = _state(self.z_end, self.s0)
         f_bar, _ = self.lifts(self.z_end)
-        per = gap if self.law == "kozeny-carman" else 1.0  # F_bar gap, or F_bar, constant
+        per = gap if self.pole == 1 else 1.0  # F_bar gap, or F_bar, constant
         return f_bar * per * math.exp(self.rate * self.i_top[-1]) / self.mass_bar
 
     def velocity(self, z):
@@ -268,7 +276,7 @@ class _Stroke:
             big_g = self.g_top[k] + legendre.legval(t, self.g_series[k])
         else:
             big_i = self.i_top[-1]
-            extra = (self.z_end - z) if self.law == "kozeny-carman" else \
+            extra = (self.z_end - z) if self.pole == 1 else \
                 (1.0 - self.s0) * (math.exp(self.z_end) - math.exp(z))
             big_g = self.g_top[-1] + self._tail_slope() * extra
         return (1.0 - big_g) / math.exp(self.rate * big_i)
@@ -283,7 +291,7 @@ class _Stroke:
         if not hasattr(self, "_tail"):
             state = _state(self.z_end, self.s0)
             args = (self.law, self.s0, self.a, *state)
-            n = 1 if self.law == "kozeny-carman" else 0
+            n = self.pole
             log_gap = self._log_gap(self.z_end)
             darcy, inertial = centre_pressure_parts(*args)
             self._tail = (math.log(darcy_lift(*args)) + n * log_gap,
@@ -383,7 +391,7 @@ class ForchheimerSolution:
         return math.exp(self.log_force_peak) if self.log_force_peak < 709.0 else math.inf
 
 
-def solve(sigma0, alpha_bar, mass_bar, fo, permeability="kozeny-carman",
+def solve(sigma0, alpha_bar, mass_bar, fo, permeability=DEFAULT_LAW,
           stroke_maxima=True):
     """The impact with Darcy-Forchheimer drag, one design (unchecked inputs).
 

@@ -14,6 +14,7 @@ from numpy.typing import ArrayLike
 
 from . import _kernels
 from .validate import check_range, check_scalar, flat_broadcast, is_scalar
+from ..catalogue import DEFAULT_LAW, permeability_laws
 from ..domain import MODEL_DOMAIN, check_domain
 from ..errors import DomainError, InputError
 
@@ -69,7 +70,7 @@ def _check_arrays(sigma0, alpha_bar, mass_bar):
 
 
 def solve_impact(sigma0: ArrayLike, alpha_bar: ArrayLike, mass_bar: ArrayLike,
-                 method: str = "fast", permeability: str = "kozeny-carman",
+                 method: str = "fast", permeability: str = DEFAULT_LAW,
                  forchheimer: ArrayLike = 0.0) -> ImpactSolution:
     """Solve the impact of eq. (18): final thickness and peak force.
 
@@ -127,7 +128,7 @@ def solve_impact(sigma0: ArrayLike, alpha_bar: ArrayLike, mass_bar: ArrayLike,
     if not (is_scalar(forchheimer) and forchheimer == 0.0):
         return forchheimer_impact(sigma0, alpha_bar, mass_bar, forchheimer, permeability,
                                   stroke_maxima=False, method=method)[0]
-    if method != "fast" or permeability != "kozeny-carman":
+    if method != "fast" or permeability != DEFAULT_LAW:
         return _solve_reference(sigma0, alpha_bar, mass_bar, method, permeability)
     if is_scalar(sigma0) and is_scalar(alpha_bar) and is_scalar(mass_bar):
         h_final, log_gap, h_peak, force, log_force = _kernels.solve_one(
@@ -199,7 +200,7 @@ def forchheimer_reynolds_scale(*, liquid_density: ArrayLike, velocity: ArrayLike
 
 
 def forchheimer_impact(sigma0: ArrayLike, alpha_bar: ArrayLike, mass_bar: ArrayLike,
-                       forchheimer: ArrayLike, permeability: str = "kozeny-carman",
+                       forchheimer: ArrayLike, permeability: str = DEFAULT_LAW,
                        stroke_maxima: bool = True, method: str = "fast"
                        ) -> tuple[ImpactSolution, np.ndarray, np.ndarray]:
     """The impact with Darcy-Forchheimer drag (docs/forchheimer.md).
@@ -346,7 +347,7 @@ def head_injury_of_impact(sigma0: ArrayLike, alpha_bar: ArrayLike, mass_bar: Arr
     """Head Injury Criterion of the impact of eq. (18), from the model, not a sampled pulse.
 
     HIC = max over t1 < t2 <= t1 + ``window`` of
-    (t2 - t1) [ (1 / (t2 - t1)) int_t1^t2 a dt / g0 ]^2.5, g0 = 9.80665 m/s^2, where
+    (t2 - t1) [ (1 / (t2 - t1)) int_t1^t2 a dt / g0 ]^2.5, g0 the standard gravity, where
     int a dt = w(t1) - w(t2) is the velocity (17) and the time is
     t = (h0/w0) int_H^1 dH' / v(H') (v = w/w0).  The deceleration rises to one peak
     and falls, so the best window of any length spans one level of the force
@@ -591,7 +592,7 @@ def _load_hic_arrays():
 
 
 def _load_reference_kernels():
-    for law in ("kozeny-carman", "davies"):
+    for law in permeability_laws():
         solve_impact(np.array([0.1, 0.2]), 0.5, 0.1, method="reference", permeability=law)
         reference_stroke_maxima(np.array([0.1]), np.array([0.5]), np.array([0.1]), law)
         forchheimer_impact(np.array([0.1]), 0.5, 0.1, 0.1, law)  # [layer] forchheimer

@@ -530,7 +530,7 @@ def run_sweep(study: Study, out_path: str | os.PathLike, *, progress: bool = Tru
         if study.impactor is not None:
             raise StudyError(f"{study.path}: sweep.hic: the HIC is computed for the sphere "
                              f"only, not for a {study.impactor.shape}")
-        study.require_kozeny_carman("sweep with [sweep] hic = true")
+        study.require_supported("sweep with [sweep] hic = true")
     out_path = Path(out_path)
     made = [p for p in (out_path.parent, *out_path.parents) if not p.exists()]
     existed = out_path.exists() or out_path.is_symlink()
