@@ -13,6 +13,8 @@ from scipy.optimize import brentq
 
 from .catalogue import FORCHHEIMER, SPHERE, STANDARD_GRAVITY, law_named, refusal
 from .catalogue import DEFAULT_LAW as _DEFAULT_LAW
+from .catalogue.groups import (permeability_scale, shape_mass_bar, sphere_force_scale,
+                               sphere_mass_bar)
 from .solver.validate import check_range, check_scalar, is_scalar
 from .domain import BOTTOM_OUT_POROSITY, FORCHHEIMER_DOMAIN, check_domain
 from .errors import InputError
@@ -166,9 +168,9 @@ def _groups(fibre_diameter, kozeny_k, mass, velocity, viscosity, radius, thickne
     # extreme inputs over- or underflow here to inf or 0, which the domain check refuses
     # in one line: no RuntimeWarning for the user to read
     with np.errstate(over="ignore", under="ignore", divide="ignore", invalid="ignore"):
-        d = fibre_diameter * fibre_diameter / (16.0 * kozeny_k)
-        mbar = mass * d * velocity / (viscosity * radius * radius * thickness * thickness)
-        return d, mbar, viscosity * radius * radius * thickness * velocity / d
+        d = permeability_scale(fibre_diameter, kozeny_k)
+        return (d, sphere_mass_bar(mass, velocity, viscosity, radius, thickness, d),
+                sphere_force_scale(viscosity, radius, thickness, velocity, d))
 
 
 def permeability_d(fibre_diameter, kozeny_k):
@@ -183,7 +185,7 @@ def permeability_d(fibre_diameter, kozeny_k):
     """
     d = check_range("fibre_diameter", fibre_diameter, 0.0, unit="m")
     k = check_range("kozeny_k", kozeny_k, 0.0)
-    return d * d / (16.0 * k)
+    return permeability_scale(d, k)
 
 
 def mass_bar(*, mass, velocity, viscosity, radius, thickness, fibre_diameter, kozeny_k):
@@ -490,9 +492,10 @@ def _evaluate_shape(impactor, *, sigma0, thickness, fibre_diameter, mass, radius
                          kozeny_k, 0.0, fibre_density, liquid_density,
                          check_scalar if scalar else check_range)
     s, h0, df, m, _, w0, eta, k, _, rho_f, rho_l = (np.asarray(x, float) for x in args)
-    d = df * df / (16.0 * k)
+    d = permeability_scale(df, k)
     check_domain("sigma0", s)
-    check_shape_mass_bar(impactor, m * w0 / (h0 * impactor_force_scale(impactor, eta, h0, d)))
+    check_shape_mass_bar(impactor, shape_mass_bar(m, w0, h0,
+                                                  impactor_force_scale(impactor, eta, h0, d)))
     out = shape_outputs(impactor, sigma0=s, thickness=h0, permeability_d=d, mass=m,
                         velocity=w0, viscosity=eta, liquid_density=rho_l,
                         stroke_maxima=stroke_maxima)
@@ -602,7 +605,7 @@ def impact_history(*, sigma0, thickness, fibre_diameter, mass, radius=None, velo
         s, h0, df, m, _, w0, eta, k, _, _, _ = _check_design(
             sigma0, thickness, fibre_diameter, mass, 1.0, velocity, viscosity, kozeny_k, 0.0,
             FIBRE_DENSITY, LIQUID_DENSITY, check_scalar)
-        g0 = float(impactor_force_scale(shape, eta, h0, df * df / (16.0 * k)))
+        g0 = float(impactor_force_scale(shape, eta, h0, permeability_scale(df, k)))
         return ImpactHistory(**shape_history(shape, sigma0=s, thickness=h0,
                                              mass_bar=m * w0 / (h0 * g0), velocity=w0,
                                              force_scale=g0 * w0, points=int(points)))

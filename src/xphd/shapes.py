@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .catalogue import shape_named
+from .catalogue.groups import shape_mass_bar
 from .catalogue.shapes import FLAT_LIFT, FLAT_SHAPES, SHAPE_SIZES
 from .catalogue.shapes import SHAPES as _RECORDS
 from .domain import ANVILS, EDGE_ANVILS, MODEL_DOMAIN
@@ -105,8 +106,8 @@ def mass_bar(impactor, *, mass, velocity, viscosity, thickness, permeability_d):
         array_like
     """
     g0 = force_scale(impactor, viscosity, thickness, permeability_d)
-    return np.asarray(mass, float) * np.asarray(velocity, float) / (
-        np.asarray(thickness, float) * g0)
+    return shape_mass_bar(np.asarray(mass, float), np.asarray(velocity, float),
+                          np.asarray(thickness, float), g0)
 
 
 def check_shape_mass_bar(impactor, value):

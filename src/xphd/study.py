@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .catalogue.groups import permeability_scale
 from .catalogue import (DEFAULT_LAW, FORCHHEIMER, INJURY_CRITERIA, SPHERE, STANDARD_GRAVITY,
                         law_named, permeability_laws, refusal, shape_named)
 from .domain import DOMAIN_DESCRIPTIONS, FORCHHEIMER_DOMAIN, MODEL_DOMAIN
@@ -1497,7 +1498,7 @@ def _check_shape_mass_bar(reader, scenario, box, sweep, robustness, load_cases=(
     impactor = Impactor(scenario["shape"], **scenario["shape_sizes"])
     corners = []
     for pick, other in ((max, min), (min, max)):
-        d = pick(design("fibre_diameter")) ** 2 / (16.0 * other(values("kozeny_k")))
+        d = permeability_scale(pick(design("fibre_diameter")), other(values("kozeny_k")))
         corners.append(float(mass_bar(impactor, mass=pick(values("mass")),
                                       velocity=pick(values("velocity")),
                                       viscosity=other(values("viscosity")),

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..catalogue.groups import permeability_scale
 from ..domain import DOMAIN_DESCRIPTIONS, MODEL_DOMAIN
 from ..errors import InputError
 from ..quantities import units_of
@@ -157,7 +158,8 @@ def _shape_ln_mass_bar_range(impactor, spans):
     m, w, k, eta, d_f, h0 = corners.T
     with np.errstate(all="ignore"):
         ln_mbar = np.log(shape_mass_bar(impactor, mass=m, velocity=w, viscosity=eta,
-                                        thickness=h0, permeability_d=d_f ** 2 / (16.0 * k)))
+                                        thickness=h0,
+                                        permeability_d=permeability_scale(d_f, k)))
     return float(np.min(ln_mbar)), float(np.max(ln_mbar))
 
 
