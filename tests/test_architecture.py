@@ -19,7 +19,7 @@ SOURCE = Path(__file__).resolve().parent.parent / "src" / "xphd"
 #: ``__init__`` (the facade: lazy, by name) sits outside.
 ROOMS = {
     "base": {"errors", "quantities", "domain", "liquids", "standards", "validity",
-             "filelock", "interrupt", "catalogue"},
+             "filelock", "interrupt", "catalogue", "journal"},
     "study": {"study", "shapes", "templates"},
     "solver": "package",
     "design": {"design"},
@@ -301,3 +301,51 @@ def test_standard_gravity_is_written_once():
                if "9.80665" in path.read_text(encoding="utf-8")]
     assert holders == ["catalogue/constants.py"]
 
+
+
+#: What writes a file: the atomic writers and output sets of xphd.filelock, and Python's
+#: own ways to open a file for writing.
+_WRITERS = {"write_text_atomic", "write_json_atomic", "output_set", "create_file",
+            "replaced_atomically"}
+_WRITE_METHODS = {"write_text", "write_bytes", "touch"}
+
+
+def _writes(tree):
+    """Where a module writes a file: calls of the writers, ``open`` in a writing mode,
+    ``Path.write_text``/``write_bytes``/``touch``."""
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            found += [f"imports {a.name}" for a in node.names if a.name in _WRITERS]
+        if not isinstance(node, ast.Call):
+            continue
+        func = node.func
+        name = func.id if isinstance(func, ast.Name) else (
+            func.attr if isinstance(func, ast.Attribute) else None)
+        if name in _WRITERS or (isinstance(func, ast.Attribute) and name in _WRITE_METHODS):
+            found.append(f"calls {name} (line {node.lineno})")
+        if name == "open":
+            modes = [a for a in node.args[1:2]] + [k.value for k in node.keywords
+                                                    if k.arg == "mode"]
+            for mode in modes:
+                if isinstance(mode, ast.Constant) and set(str(mode.value)) & set("wax+"):
+                    found.append(f"opens for writing (line {node.lineno})")
+    return found
+
+
+def test_no_search_module_writes_a_file():
+    """The search room computes records; workflows (or the store) write every file
+    through the one atomic writer (issue 25).  Locks and optuna's own storage aside."""
+    bad = {}
+    for name, (tree, _) in _modules().items():
+        if _room(name) == "search":
+            found = _writes(tree)
+            if found:
+                bad[name] = found
+    assert not bad, bad
+
+
+def test_the_check_for_writes_sees_a_write():
+    tree = ast.parse("from xphd.filelock import write_text_atomic\n"
+                     "open(p, 'w')\nPath(p).write_text('x')\nopen(p)\n")
+    assert len(_writes(tree)) == 3

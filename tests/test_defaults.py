@@ -92,7 +92,7 @@ def test_a_wrong_margin_is_refused_naming_the_key(text, key):
 
 def test_a_margin_gives_the_design_of_the_tightened_limit(tmp_path):
     # a margin of 0.1 on 250 g is the same problem as a limit of 225 g
-    from xphd.search.optimize import run_study
+    from xphd.workflows import run_study
 
     def best(text, out):
         text = text.replace("trials = 300", "trials = 60")

@@ -13,7 +13,8 @@ import xarray as xr
 from optuna.trial import TrialState
 
 from xphd.cli import main
-from xphd.search.optimize import open_optuna_study, run_study, storage_for
+from xphd.search.optimize import open_optuna_study, storage_for
+from xphd.workflows import run_study
 from xphd.study import load_study
 from xphd.store.sweep import dask_compute, run_sweep
 

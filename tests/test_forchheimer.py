@@ -294,7 +294,7 @@ def test_commands_without_forchheimer_refuse_it():
     from xphd.study import StudyError
 
     with pytest.raises(StudyError, match="layer.forchheimer: .* xphd recommend needs"):
-        _study("forchheimer = 0.3").require_kozeny_carman("recommend")
+        _study("forchheimer = 0.3").require_supported("recommend")
 
 
 @pytest.mark.slow

@@ -221,7 +221,7 @@ def _thinnest_under(study, s, d, limit=1000.0, steps=44):
 def test_lightest_layer_under_a_hic_limit_in_every_case(tmp_path):
     from scipy.optimize import minimize_scalar
 
-    from xphd.search.optimize import run_study
+    from xphd.workflows import run_study
     from xphd.study import parse_study
 
     study = parse_study(HIC_STUDY, str(tmp_path / "hic.toml"))
@@ -270,7 +270,7 @@ def test_lightest_layer_under_a_hic_limit_in_every_case(tmp_path):
 
 
 def test_minimise_hic15_finds_the_gentlest_layer(tmp_path):
-    from xphd.search.optimize import run_study
+    from xphd.workflows import run_study
     from xphd.study import parse_study
 
     text = (HIC_STUDY.replace('minimise = "areal_mass"', 'minimise = "hic15"')

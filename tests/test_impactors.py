@@ -245,7 +245,7 @@ def test_disc_optimum_closed_form_against_the_search(tmp_path):
     """At fixed thickness, over sigma0 and the fibre diameter, the least peak force of a
     disc is (3 sqrt 3 / 4) M w0^2 / (h0 (1 - sigma0_low)) at c = a^2 / 4 (eq. I19):
     optimize.run_study (the optuna search and its polish) lands on it."""
-    from xphd.search.optimize import run_study
+    from xphd.workflows import run_study
 
     impactor = Impactor("disc", radius=0.03)
     optimum = disc_optimum(impactor, sigma0_low=0.05, thickness=0.01, mass=10.0,

@@ -18,7 +18,7 @@ from scipy.special import roots_legendre
 import xphd
 from xphd.cli import main
 from xphd.design import contact_radius
-from xphd.search.optimize import run_study
+from xphd.workflows import run_study
 from xphd.solver.model import lift_force
 from xphd.standards import STANDARDS
 from xphd.study import parse_study

@@ -11,7 +11,8 @@ from scipy.optimize import minimize
 
 import xphd.search.optimize as opt_mod
 from xphd.cli import main
-from xphd.search.optimize import objective, open_optuna_study, run_study, storage_for
+from xphd.search.optimize import objective, open_optuna_study, storage_for
+from xphd.workflows import run_study
 from xphd.study import DESIGN_VARIABLES, load_study
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -436,7 +436,8 @@ def test_a_coarse_exact_front_explains_a_hypervolume_ratio_above_one():
 def test_an_acceleration_objective_is_also_written_in_g0():
     # designers read g: the CSV adds "<name> [g0]" after the SI column, the JSON
     # "value_g0"; exact division by standard gravity (9.80665 m/s^2, CGPM 1901)
-    from xphd.search.pareto import Front, FrontPoint, _point_json, front_csv
+    from xphd.report.tables import front_csv
+    from xphd.search.pareto import Front, FrontPoint, _point_json
 
     point = FrontPoint(design={"sigma0": 0.02, "thickness": 0.02, "fibre_diameter": 4e-6},
                        values=(2451.6625, 22.9), log_values=(math.log(2451.6625),

@@ -327,7 +327,7 @@ def test_every_load_case_has_its_deceleration_history():
 
 
 def test_a_force_is_also_read_in_g_and_a_fail_flagged():
-    from xphd.search.recommend import _force_in_g
+    from xphd.report.markdown import _force_in_g
 
     g0 = 9.80665
     text = _force_in_g(8502.0, 3.1, 250 * g0)

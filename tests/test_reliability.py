@@ -20,7 +20,8 @@ from hypothesis import strategies as st
 from optuna.trial import TrialState
 
 from xphd.cli import main
-from xphd.search.optimize import from_unit_box, open_optuna_study, run_study, storage_for, to_unit_box
+from xphd.search.optimize import from_unit_box, open_optuna_study, storage_for, to_unit_box
+from xphd.workflows import run_study
 from xphd.study import load_study, parse_study
 from xphd.store.sweep import open_sweep, run_sweep
 
@@ -386,7 +387,7 @@ def test_kill_mid_run_then_resume(tmp_path):
 def test_json_output_is_strict_json_with_infinities(tmp_path, capsys):
     # a sweep point whose peak force overflows: sigma0 0.02 at M_bar ~ 1 (MODEL.md's
     # table: F_bar = inf, ln F_bar = 1577)
-    from xphd.search.optimize import write_json_atomic
+    from xphd.filelock import write_json_atomic
 
     write_json_atomic(tmp_path / "x.json", {"a": math.inf, "b": [-math.inf, math.nan, 1.0]})
     assert json.loads((tmp_path / "x.json").read_text(),

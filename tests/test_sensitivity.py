@@ -213,7 +213,7 @@ def test_cli_writes_json_nc_png(tmp_path, capsys):
 
 
 def test_best_design_from_the_stored_run(tmp_path, capsys):
-    from xphd.search.optimize import write_json_atomic
+    from xphd.filelock import write_json_atomic
 
     study = load_study(ROOT / "studies" / "drop-test.toml")
     out = tmp_path / "o"

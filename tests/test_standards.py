@@ -9,7 +9,7 @@ from scipy.optimize import minimize_scalar
 
 import xphd
 from xphd.cli import main
-from xphd.search.optimize import run_study
+from xphd.workflows import run_study
 from xphd.study import parse_study
 
 G0 = 9.80665

@@ -144,7 +144,7 @@ max_thickness_ratio = 0.5
 
 
 def test_constraints_keep_the_search_inside_and_reports_carry_the_diagnostics(tmp_path):
-    from xphd.search.optimize import run_study
+    from xphd.workflows import run_study
 
     study = parse_study(STUDY, str(tmp_path / "s.toml"))
     record = run_study(study, out_dir=tmp_path, progress=False)

@@ -192,7 +192,7 @@ def test_workers_die_with_their_parent(tmp_path):
     import sys
     import time
 
-    from xphd.search.optimize import run_study
+    from xphd.workflows import run_study
 
     env = dict(os.environ, PYTHONPATH=str(ROOT / "src"))
     journal = tmp_path / "optuna.journal"

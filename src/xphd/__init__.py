@@ -26,7 +26,7 @@ _LAZY = {
     "diagnose": "validity", "davies_kozeny_k": "validity",
     "Impactor": "shapes", "disc_optimum": "solver.impactors",
     # the workflow, as the command line runs it
-    "load_study": "study", "parse_study": "study", "run_study": "search.optimize",
+    "load_study": "study", "parse_study": "study", "run_study": "workflows",
     "run_sweep": "store.sweep", "open_sweep": "store.sweep", "fit_backing": "search.fit",
     "exact_front": "search.pareto", "run_sensitivity": "search.sensitivity",
     "recommend": "workflows", "run_pareto": "workflows", "write_sensitivity": "workflows",

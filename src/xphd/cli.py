@@ -548,9 +548,9 @@ def _add_recommend(sub, parents):
 def cmd_fit(args):
     from .search.fit import (DEFAULT_CONFIDENCE, DropTest, fit_file_stem, fit_tests,
                              parse_confidence, parse_measurement, read_measurements)
-    from .filelock import output_set, refuse_foreign
-    from .search.optimize import write_json_atomic
+    from .filelock import refuse_foreign
     from .study import DESIGN_VARIABLES, load_study
+    from .workflows import fit_file_names, write_fit
 
     study = _loaded(load_study(args.study))
     study.require_supported("fit")
@@ -591,15 +591,10 @@ def cmd_fit(args):
     # --out names the folder of one fit (fit.json); by default each fit keeps its own
     # pair, named by what it fits and a hash of its inputs (the same fit, the same file)
     stem = "fit" if args.out else fit_file_stem(study, tests, unknowns, confidence)
-    figure_name, record_name = f"{stem}_profile.png", f"{stem}.json"
+    figure_name, record_name = fit_file_names(stem)
     refuse_foreign([out / figure_name, out / record_name])  # files of yours: before the work
     result = fit_tests(study, tests, fit=unknowns, confidence=confidence)
-    from .report.plots import fit_profile_figure
-
-    # a kill leaves the old pair or the new one
-    with output_set(out, stem, (figure_name, record_name)):
-        figure = fit_profile_figure(out, result, figure_name)
-        write_json_atomic(out / record_name, result)
+    figure = write_fit(out, stem, result)
     _print_fit(study, result)
     print(f"wrote {out / record_name} and {out / figure}")
     return EXIT_OK
@@ -828,12 +823,10 @@ def _add_sensitivity(sub, parents):
 
 
 def cmd_figures(args):
-    from .filelock import output_set
-    from .report.plots import PAPER_FIGURES, paper_figures
+    from .workflows import write_paper_figures
 
     out = _out_folder(args.out, Path("results") / "figures")
-    with output_set(out, "figures", PAPER_FIGURES):  # checked before the work; one set
-        names = paper_figures(out)
+    names = write_paper_figures(out)
     print(f"wrote {len(names)} figures to {out}: {', '.join(names)}")
     return EXIT_OK
 

@@ -34,6 +34,7 @@ import errno
 import fcntl
 import hashlib
 import json
+import math
 import os
 import re
 import secrets
@@ -619,3 +620,23 @@ def wait_unshared(path, seconds, on_wait=None):
                     on_wait()
                 waited = True
                 time.sleep(0.2)
+
+
+def write_json_atomic(path, data):
+    """Write JSON through :func:`write_text_atomic`: never half-written, never over a file
+    xphd did not write.
+
+    Non-finite floats are written as the strings "inf", "-inf", "nan": the file is
+    strict JSON that every reader accepts."""
+    text = json.dumps(finite_json(data), indent=2, default=str, allow_nan=False) + "\n"
+    write_text_atomic(path, text)
+
+
+def finite_json(value):
+    if isinstance(value, float) and not math.isfinite(value):
+        return str(value)
+    if isinstance(value, dict):
+        return {k: finite_json(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [finite_json(v) for v in value]
+    return value

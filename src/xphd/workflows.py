@@ -1,16 +1,19 @@
-"""The jobs a user runs, each writing its files with its figures.
+"""The jobs a user runs, each writing its files with its figures: every file xphd writes
+for a run, a front, a recommendation, a sensitivity or a fit is written here, through the
+one atomic writer and output sets of :mod:`xphd.filelock`.
 
-The search room (``pareto``, ``recommend``, ``sensitivity``) computes and writes records;
-the report room (``plots``) draws.  Neither imports the other the wrong way: the figures
-reach the searches as arguments, here.  The command line and ``xphd.recommend`` /
-``xphd.run_pareto`` call these.
+The search room computes records (and opens no file for writing); the report room draws
+figures and renders markdown and CSV; the store room writes datasets.  Where a file must
+be written while a search holds its folder's lock (best.json, the Pareto set), the writer
+reaches the search as an argument (``save=``), from here.  The command line and
+``xphd.run_study`` / ``xphd.recommend`` / ``xphd.run_pareto`` call these.
 """
 from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from .filelock import refuse_foreign
-from .report import page, plots
+from .filelock import output_set, refuse_foreign, write_json_atomic, write_text_atomic
+from .report import markdown, page, plots, tables
 from .search import optimize as _optimize_search
 from .search import pareto as _pareto_search
 from .search import recommend as _recommend_search
@@ -23,15 +26,23 @@ if TYPE_CHECKING:  # annotations only
     from .search.sensitivity import SensitivityRun
     from .study import Study
 
-__all__ = ["recommend", "run_pareto", "write_sensitivity", "run_study",
-           "PASS_PROBABILITY_FIGURE"]
+__all__ = ["recommend", "run_pareto", "write_sensitivity", "write_fit", "fit_file_names",
+           "write_paper_figures",
+           "run_study", "save_best", "PASS_PROBABILITY_FIGURE"]
 
 #: The figure `xphd run` draws beside best.json for a chance-constrained study.
 PASS_PROBABILITY_FIGURE = "pass_probability.png"
 
 
+def save_best(out_dir: str | os.PathLike, record: dict) -> None:
+    """best.json: a run's record (atomically, never over a file xphd did not write)."""
+    from pathlib import Path
+
+    write_json_atomic(Path(out_dir) / "best.json", record)
+
+
 def run_study(study: Study, *, out_dir: str | os.PathLike, **options) -> dict:
-    """:func:`xphd.search.optimize.run_study` (best.json), and for a study with
+    """:func:`xphd.search.optimize.run_study`, written as best.json, and for a study with
     ``min_pass_probability`` the distribution of its governing quantity with the limit,
     pass_probability.png; return the record."""
     from pathlib import Path
@@ -39,7 +50,7 @@ def run_study(study: Study, *, out_dir: str | os.PathLike, **options) -> dict:
     figure = Path(out_dir) / PASS_PROBABILITY_FIGURE
     if study.min_pass_probability is not None:
         refuse_foreign([figure])  # a file of yours there: before any work
-    record = _optimize_search.run_study(study, out_dir=out_dir, **options)
+    record = _optimize_search.run_study(study, out_dir=out_dir, save=save_best, **options)
     chance = record.get("pass_probability")
     if chance and chance.get("histogram"):
         plots.pass_probability_figure(figure, study.name, chance)
@@ -53,25 +64,87 @@ def recommend(study: Study, out_dir: str | os.PathLike, *, progress: bool = True
     """Write recommendation.md, recommendation.json and (``figures``) the PNG figures into
     ``out_dir``; return the record (see :func:`xphd.search.recommend.recommend`: the
     run's optuna storage ``storage_url``, ``new`` for a changed study file)."""
-    return _recommend_search.recommend(
-        study, out_dir, progress=progress,
-        figures=plots.recommendation_figures if figures else None,
-        storage_url=storage_url, new=new, page=page.recommendation_page)
+    def save(out_dir, study, rec, inputs):
+        with output_set(out_dir, "recommend", _recommend_search.RECOMMEND_FILES):
+            if figures:
+                rec["figures"] = plots.recommendation_figures(
+                    out_dir, study, inputs.params, inputs.history, inputs.rigid,
+                    inputs.spread, inputs.alphas, inputs.ks, inputs.trade, inputs.robust,
+                    full_study=inputs.full_study, case_histories=inputs.case_histories)
+            write_json_atomic(out_dir / "recommendation.json", rec)
+            text = markdown.recommendation_markdown(study, rec)
+            write_text_atomic(out_dir / "recommendation.md", text)
+            write_text_atomic(out_dir / "recommendation.html", page.recommendation_page(
+                out_dir, text, f"xphd recommendation: {inputs.full_study.name}"))
+
+    return _recommend_search.recommend(study, out_dir, progress=progress,
+                                       storage_url=storage_url, new=new, save=save,
+                                       save_best=save_best)
 
 
 def run_pareto(study: Study, *, out_dir: str | os.PathLike,
                points: int = _pareto_search.DEFAULT_POINTS, trials: int | None = None,
                storage_url: str | None = None) -> dict:
-    """The exact front and the optuna search, with pareto.png (see
-    :func:`xphd.search.pareto.run_pareto`); return the record written to pareto.json."""
+    """The exact front and the optuna search (see :func:`xphd.search.pareto.run_pareto`),
+    written as pareto.csv, pareto.png and pareto.json; return the record of pareto.json."""
     return _pareto_search.run_pareto(study, out_dir=out_dir, points=points, trials=trials,
-                                     storage_url=storage_url, figure=plots.pareto_figure)
+                                     storage_url=storage_url, save=_save_pareto)
+
+
+def _save_pareto(out_dir, study, record, front=None, feasible=None, infeasible=None):
+    """The front's files as one output set (a kill: the old set or this one), or with
+    ``front`` None pareto.json alone (the record after its artifacts were attached)."""
+    if front is None:
+        write_json_atomic(out_dir / "pareto.json", record)
+        return
+    with output_set(out_dir, "pareto", _pareto_search.PARETO_FILES):
+        write_text_atomic(out_dir / "pareto.csv", tables.front_csv(front))
+        plots.pareto_figure(out_dir / "pareto.png", study, record, feasible, infeasible)
+        record["figure"] = "pareto.png"
+        write_json_atomic(out_dir / "pareto.json", record)
+
+
+def write_paper_figures(out_dir: str | os.PathLike) -> list[str]:
+    """The paper's Figs. 5-9 as PNG files, one output set (checked before the work);
+    return their names."""
+    with output_set(out_dir, "figures", plots.PAPER_FIGURES):
+        return plots.paper_figures(out_dir)
+
+
+def fit_file_names(stem: str) -> tuple[str, str]:
+    """(profile figure, record) of a fit whose files are named by ``stem``."""
+    return f"{stem}_profile.png", f"{stem}.json"
+
+
+def write_fit(out_dir: str | os.PathLike, stem: str, result: dict) -> str:
+    """``<stem>_profile.png`` and ``<stem>.json`` of a fit (:func:`xphd.search.fit.fit_tests`)
+    as one output set (a kill leaves the old pair or the new one); return the figure's
+    name."""
+    from pathlib import Path
+
+    out_dir = Path(out_dir)
+    figure_name, record_name = fit_file_names(stem)
+    with output_set(out_dir, stem, (figure_name, record_name)):
+        figure = plots.fit_profile_figure(out_dir, result, figure_name)
+        write_json_atomic(out_dir / record_name, result)
+    return figure
 
 
 def write_sensitivity(out_dir: str | os.PathLike, run: SensitivityRun,
                       study: Study) -> list[str]:
-    """sensitivity.png, sensitivity.nc and sensitivity.json of a
-    :class:`xphd.search.sensitivity.SensitivityRun`; return the file names."""
-    return _sensitivity_search.write_sensitivity(out_dir, run, study,
-                                                 figure=plots.sensitivity_figure,
-                                                 dataset=_store.write_netcdf)
+    """sensitivity.png (where the first output has indices), sensitivity.nc and, last,
+    sensitivity.json of a :class:`xphd.search.sensitivity.SensitivityRun`, as one output
+    set (a kill leaves the old set or this one); return the file names."""
+    from pathlib import Path
+
+    out_dir = Path(out_dir)
+    names = []
+    first = run.record["outputs"][0]
+    with output_set(out_dir, "sensitivity", _sensitivity_search.SENSITIVITY_FILES):
+        if first["indices"] is not None:
+            names.append(plots.sensitivity_figure(out_dir / "sensitivity.png", first,
+                                                  run.record["inputs"], study.name))
+        names.append(_store.write_netcdf(out_dir / "sensitivity.nc",
+                                         *_sensitivity_search.sensitivity_dataset(run, study)))
+        write_json_atomic(out_dir / "sensitivity.json", run.record)
+    return ["sensitivity.json", *names]

@@ -14,11 +14,9 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import datetime as _dt
-import json
 import math
 import multiprocessing
 import os
-import re
 import signal
 import sys
 import threading
@@ -34,8 +32,8 @@ from optuna.trial import TrialState
 from scipy.optimize import minimize
 
 from .. import __version__
-from ..filelock import (ExclusiveLock, SharedLock, create_file, refuse_foreign,
-                        wait_unshared, write_text_atomic)
+from ..filelock import SharedLock, finite_json, refuse_foreign, wait_unshared
+from ..journal import prepare_journal as _prepare_journal
 from ..interrupt import StopRequest
 from ..design import (BOTTOM_OUT_POROSITY, OUTPUT_UNITS, DesignResult, evaluate_design,
                       head_injury_criterion)
@@ -45,7 +43,9 @@ from ..quantities import units_of
 from ..validity import diagnose
 from ..study import CONSTRAINTS, DESIGN_VARIABLES, OBJECTIVES, StudyError
 from .limits import log_case_masses, needs_stroke_maxima, violations
-from .workers import (GRACE_SECONDS, HEARTBEAT_SECONDS, NO_HEARTBEAT_SECONDS, SOURCE,
+from .storage import (folder_lock, naming_the_journal, schema_lock, storage_for,
+                      unusable_storage)
+from .workers import (NO_HEARTBEAT_SECONDS, SOURCE,
                       WorkerSeededSampler, counted, fail_stale, note,
                       run_batches)
 
@@ -54,8 +54,7 @@ if TYPE_CHECKING:  # annotations only
 
 __all__ = ["run_study", "open_optuna_study", "open_storage_study", "storage_for",
            "best_design", "bound_warnings", "objective", "violations", "polish", "StudyMismatch",
-           "DESIGN_UNITS_OUT", "to_unit_box", "from_unit_box", "repair_journal",
-           "write_json_atomic"]
+           "DESIGN_UNITS_OUT", "to_unit_box", "from_unit_box"]
 
 # A RUNNING trial without heartbeat older than this was left by a dead worker (shared
 # storages; a local run locks its folder and fails every leftover RUNNING trial at once)
@@ -229,227 +228,11 @@ def make_sampler(name, seed):
     return WorkerSeededSampler(lambda s: _base_sampler(name, s), seed)
 
 
-def _is_database_url(url):
-    return "://" in url
-
-
-def _in_memory(url):
-    """Whether a database URL names an in-memory SQLite database (sqlite://, sqlite:///,
-    sqlite+pysqlite:///:memory:, ...?mode=memory): nothing would be kept."""
-    import sqlalchemy
-
-    try:
-        parsed = sqlalchemy.engine.make_url(url)
-    except Exception:  # noqa: BLE001  not a URL sqlalchemy reads: _check_database says so
-        return False
-    if parsed.get_backend_name() != "sqlite":
-        return False
-    database = (parsed.database or "").strip()
-    return (database in ("", ":memory:") or parsed.query.get("mode") == "memory"
-            or database.startswith("file::memory:"))
-
-
-def storage_for(out_dir, url=None):
-    """The optuna storage: ``url`` when given, else a journal file in ``out_dir``.
-
-    The journal is append-only with a file lock: a kill mid-write loses at most
-    the record being written, never a finished trial (:func:`repair_journal` sets a
-    torn tail aside), and several local processes can share it.  Database URLs get
-    optuna's heartbeat, so that a dead worker's RUNNING trial is failed and retried
-    by the others; an existing database with tables of its own is refused untouched.
-    """
-    if url is not None and not url.strip():
-        raise StorageError("--storage: an empty URL; give a database URL "
-                           "(sqlite:///file.db, postgresql://user@host/db) or leave "
-                           "--storage out for the journal file")
-    if url:
-        if not _is_database_url(url):
-            raise StorageError(f"--storage {masked_url(url)}: expected a database URL "
-                               "(sqlite:///file.db, postgresql://user@host/db)")
-        if _in_memory(url):
-            raise StorageError(f"--storage {masked_url(url)}: an in-memory database keeps "
-                               "nothing; name "
-                               "a file: sqlite:///file.db")
-        _check_database(url)
-        with warnings.catch_warnings():  # heartbeats are "experimental" in optuna
-            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-            retry = optuna.storages.RetryHeartbeatStaleTrialCallback(max_retry=3)
-            return optuna.storages.RDBStorage(
-                url, heartbeat_interval=HEARTBEAT_SECONDS, grace_period=GRACE_SECONDS,
-                heartbeat_stale_trial_callback=retry)
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    path = out_dir / "optuna.journal"
-    _check_journal(path)
-    backend = optuna.storages.journal.JournalFileBackend(str(path))
-    return optuna.storages.journal.JournalStorage(backend)
-
-
-def _check_database(url):
-    """Refuse a database that holds tables and no optuna schema (before optuna adds its
-    tables to it); nothing is written to it."""
-    import sqlalchemy
-    from sqlalchemy.pool import NullPool
-
-    engine = sqlalchemy.create_engine(url, poolclass=NullPool)
-    try:
-        tables = set(sqlalchemy.inspect(engine).get_table_names())
-    finally:
-        engine.dispose()
-    if tables and not {"studies", "trials", "version_info"} <= tables:
-        shown = ", ".join(sorted(tables)[:4]) + (" ..." if len(tables) > 4 else "")
-        raise StorageError(f"{masked_url(url)}: this database holds tables of its own "
-                           f"({shown}) and no "
-                           "optuna schema; refusing to add optuna's tables to it (use an "
-                           "empty database or one made by optuna)")
-
-
-@contextlib.contextmanager
-def _schema_lock(url):
-    """Serialise optuna's schema creation among workers starting together on one
-    PostgreSQL database (optuna's CREATE TABLE is not safe under concurrency, optuna
-    issue 1092): a session-level advisory lock around the first storage creation."""
-    if not url or not url.startswith("postgresql"):
-        yield
-        return
-    import sqlalchemy
-    from sqlalchemy.pool import NullPool
-
-    engine = sqlalchemy.create_engine(url, poolclass=NullPool)
-    try:
-        with engine.connect() as conn:
-            conn.execute(sqlalchemy.text("SELECT pg_advisory_lock(:key)"),
-                         {"key": _ADVISORY_KEY})
-            try:
-                yield
-            finally:
-                conn.execute(sqlalchemy.text("SELECT pg_advisory_unlock(:key)"),
-                             {"key": _ADVISORY_KEY})
-    finally:
-        engine.dispose()
-
-
-# an arbitrary 63-bit number that names xphd's schema lock on a PostgreSQL server
-_ADVISORY_KEY = 0x7870_6864_0001
-
-
-_RECORD_START = b'{"op_code"'
-
-
-def _record_ok(line):
-    if not line.endswith(b"\n"):
-        return False
-    try:
-        record = json.loads(line)
-    except ValueError:
-        return False
-    return isinstance(record, dict) and "op_code" in record
-
-
-_TORN_OP = re.compile(rb'^\{"op_code":\s*(\d+)')
-#: what a journal record of each optuna JournalOperation holds, for the note
-_OPERATIONS = {0: "a study's creation", 1: "a study's deletion", 2: "a study attribute",
-               3: "a study attribute", 4: "a trial's creation", 5: "a trial's parameter",
-               6: "a trial's result", 7: "an intermediate value", 8: "a trial attribute",
-               9: "a trial attribute", 10: "discarded trials"}
-
-
-def _split_records(line):
-    """A broken journal line as its pieces: the record prefixes a kill cut short, and the
-    complete records a later writer glued to them (it appends after the torn bytes)."""
-    starts = [m.start() for m in re.finditer(re.escape(_RECORD_START), line)]
-    if not starts or starts[0] != 0:
-        starts.insert(0, 0)
-    return [line[i:j] for i, j in zip(starts, starts[1:] + [len(line)])]
-
-
-def repair_journal(path):
-    """Set aside the torn records of an optuna journal; return a one-line note, or None.
-
-    A kill, power cut or full disk during a write leaves a record half-written, and a
-    later writer appends after it; optuna then refuses the whole file.  Every complete
-    record is kept, also those after a torn one and one glued to it; each torn record is
-    moved to ``<journal>.torn-<time>`` (never deleted), and the note says what each
-    held.  Dropping a torn record keeps the later records' trial ids: no reader could
-    parse it, so no writer after it counted it when it numbered its trials."""
-    path = Path(path)
-    lines = path.read_bytes().splitlines(keepends=True)
-    if all(_record_ok(line) for line in lines):
-        return None
-    kept, aside, what = [], [], []
-    for number, line in enumerate(lines):
-        if _record_ok(line):
-            kept.append(line)
-            continue
-        pieces = _split_records(line)
-        for index, piece in enumerate(pieces):
-            complete = piece if piece.endswith(b"\n") else piece + b"\n"
-            if _record_ok(complete):  # glued to a torn one, or cut before its newline
-                kept.append(complete)
-                continue
-            aside.append(piece)
-            op = _TORN_OP.match(piece)
-            what.append(_OPERATIONS.get(int(op.group(1)), "an unknown record") if op
-                        else "an unreadable record")
-    stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
-    name = f"{path.name}.torn-{stamp}"
-    n = 1
-    while (path.parent / name).exists():  # two repairs in one second keep both
-        n += 1
-        name = f"{path.name}.torn-{stamp}-{n}"
-    if aside:  # the torn records first, at a new name: never lost, never over a file
-        create_file(path.parent / name, aside)
-    # the journal is optuna's, appended to after this: a plain rename, not an xphd output
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.repair")
-    create_file(tmp, kept)
-    os.replace(tmp, path)
-    if not what:  # only a last newline was missing
-        return f"{path}: its last record lacked its newline (a cut write); completed"
-    torn = len(what)
-    return (f"{path}: {torn} torn record{'s' if torn > 1 else ''} (a kill or a full disk "
-            f"during a write: {', '.join(what)}) set aside as {name}; {len(kept)} complete "
-            f"records kept")
-
-
-def _check_journal(path):
-    """Refuse, before optuna appends to it, a journal file that is not optuna's."""
-    if not (path.exists() or path.is_symlink()):
-        return
-    if path.is_dir():
-        raise StorageError(f"{path}: a folder where the optuna journal belongs; move it away "
-                           "or pick another --out")
-    if not path.is_file():  # a FIFO, a device, a dangling link: never opened
-        raise StorageError(f"{path}: not a regular file where the optuna journal belongs; "
-                           "move it away or pick another --out")
-    if path.stat().st_size == 0:
-        return
-    with open(path, "rb") as fh:
-        first = fh.readline(1 << 16)
-    if not (_record_ok(first) or first.startswith(_RECORD_START)):
-        raise StorageError(f"{path}: not an optuna journal; move it away or pick another --out")
-
-
 def prepare_journal(out_dir):
-    """Before a local run (the folder lock held): repair a torn journal, and remove the
-    journal lock a killed process left (optuna would wait 30 s for it to go stale)."""
-    path = Path(out_dir) / "optuna.journal"
-    _check_journal(path)
-    if not path.is_file() or path.stat().st_size == 0:
-        return
-    message = repair_journal(path)
+    """:func:`xphd.journal.prepare_journal`, its repair's note said once."""
+    message = _prepare_journal(out_dir)
     if message:
         note(message)
-    lock = path.with_name(path.name + ".lock")
-    if lock.is_symlink() or lock.exists():
-        with contextlib.suppress(OSError):
-            lock.unlink()
-
-
-def folder_lock(out_dir):
-    """An exclusive lock on an output folder for the length of a run."""
-    return ExclusiveLock(Path(out_dir) / ".xphd.lock", lambda: StorageError(
-        f"{out_dir}: another xphd process is using this folder; use --jobs N for parallel "
-        "work, or another --out"))
 
 
 def optuna_study_name(study):
@@ -868,39 +651,7 @@ def design_record(study, params, result, *, source, trials):
     }
     if study.standard is not None:
         record["standard"] = study.standard.report()
-    return _finite_json(record)  # as written (a flat anvil's radius is "inf")
-
-
-def write_json_atomic(path, data):
-    """Write JSON through :func:`xphd.filelock.write_text_atomic`: never half-written, never
-    over a file xphd did not write.
-
-    Non-finite floats are written as the strings "inf", "-inf", "nan": the file is
-    strict JSON that every reader accepts."""
-    text = json.dumps(_finite_json(data), indent=2, default=str, allow_nan=False) + "\n"
-    write_text_atomic(path, text)
-
-
-def _finite_json(value):
-    if isinstance(value, float) and not math.isfinite(value):
-        return str(value)
-    if isinstance(value, dict):
-        return {k: _finite_json(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_finite_json(v) for v in value]
-    return value
-
-
-@contextlib.contextmanager
-def naming_the_journal(out_dir, storage_url):
-    """Give the journal's path to a file-system error that has none (optuna's journal
-    writes raise a bare "No space left on device")."""
-    try:
-        yield
-    except OSError as exc:
-        if exc.filename or storage_url is not None:
-            raise
-        raise OSError(exc.errno, exc.strerror, str(Path(out_dir) / "optuna.journal")) from None
+    return finite_json(record)  # as written (a flat anvil's radius is "inf")
 
 
 def best_design(study, opt):
@@ -915,15 +666,17 @@ def best_design(study, opt):
 
 def run_study(study: Study, *, out_dir: str | os.PathLike, trials: int | None = None,
               storage_url: str | None = None, jobs: int = 1, new: bool = False,
-              progress: bool = True) -> dict:
-    """Run (or continue) the optimisation of ``study``; write best.json; return its record.
+              progress: bool = True, save=None) -> dict:
+    """Run (or continue) the optimisation of ``study``; return the record of best.json.
 
     ``trials`` is the total number of search trials the study should hold
     (default: the study file's); a rerun continues towards it, so a larger
     value adds trials to the same study.  A study whose every design variable is
     fixed evaluates that design (source "fixed").  Ctrl-C (or SIGTERM) stops after
-    the batch in hand: nothing is left RUNNING, best.json is written from the
-    finished trials, then KeyboardInterrupt is raised.
+    the batch in hand: nothing is left RUNNING, the record is saved from the
+    finished trials, then KeyboardInterrupt is raised.  ``save(out_dir, record)`` writes
+    best.json, under the folder's lock (:func:`xphd.workflows.run_study` passes it);
+    without it nothing is written but the optuna storage.
     """
     study.require_single_objective("run")  # two objectives: xphd pareto
     target = int(trials if trials is not None else study.search["trials"])
@@ -932,12 +685,13 @@ def run_study(study: Study, *, out_dir: str | os.PathLike, trials: int | None = 
     study.scenario_kwargs()  # a list-valued scenario is refused before any file is made
     refuse_foreign([out_dir / "best.json"])  # a best.json of yours: before any work
     if not study.free_variables():
-        return _run_fixed(study, out_dir)
+        return _run_fixed(study, out_dir, save)
     with folder_lock(out_dir):
-        return _run_locked(study, out_dir, target, batch, storage_url, jobs, new, progress)
+        return _run_locked(study, out_dir, target, batch, storage_url, jobs, new, progress,
+                           save)
 
 
-def _run_fixed(study, out_dir):
+def _run_fixed(study, out_dir, save):
     params = {k: np.float64(study.box[k][0]) for k in DESIGN_VARIABLES}
     record = design_record(study, params, evaluate(study, params), source="fixed", trials=0)
     if study.min_pass_probability is not None:  # a fixed design: verified, never moved
@@ -948,7 +702,8 @@ def _run_fixed(study, out_dir):
                                          params))
     record["timing"] = {"search_seconds": 0.0, "polish_seconds": 0.0}
     record["new_search_trials"] = 0
-    write_json_atomic(out_dir / "best.json", record)
+    if save is not None:
+        save(out_dir, record)
     return record
 
 
@@ -965,7 +720,7 @@ def open_storage_study(study, out_dir, storage_url, new=False, seed_offset=0):
     Workers starting together on one PostgreSQL database create its schema in turn."""
     where = masked_url(storage_url) or str(Path(out_dir) / "optuna.journal")
     try:
-        with _schema_lock(storage_url):
+        with schema_lock(storage_url):
             storage = storage_for(out_dir, storage_url)
             opt = open_optuna_study(study, storage, new=new, seed_offset=seed_offset)
         return OpenedStudy(opt, storage)
@@ -975,34 +730,13 @@ def open_storage_study(study, out_dir, storage_url, new=False, seed_offset=0):
         raise unusable_storage(where, exc, storage_url) from None
 
 
-def unusable_storage(where, exc, url=None):
-    """The one-line StorageError for a storage that optuna or sqlalchemy refused (a
-    file-system error under a journal stays an OSError, naming the journal).
-
-    Parameters
-    ----------
-    where : str
-        The storage as the user named it (a URL without its password, or a journal path).
-    exc : Exception
-        What optuna, sqlalchemy or json raised.
-    url : str, optional
-        The URL as given: its password is masked in the reason, if the reason quotes it.
-    """
-    if isinstance(exc, OSError) and exc.errno is not None and "://" not in where:
-        # a full disk or a read-only folder under the journal: say that, naming the file
-        return OSError(exc.errno, exc.strerror, exc.filename or where)
-    reason = without_secrets(str(exc).strip(), url)
-    reason = reason.splitlines()[0][:200] if reason else ""
-    return StorageError(f"{where}: not a usable optuna storage ({type(exc).__name__}"
-                        f"{': ' + reason if reason else ''})")
-
-
-def _run_locked(study, out_dir, target, batch, storage_url, jobs, new, progress):
+def _run_locked(study, out_dir, target, batch, storage_url, jobs, new, progress, save):
     with naming_the_journal(out_dir, storage_url):
-        return _run_journaled(study, out_dir, target, batch, storage_url, jobs, new, progress)
+        return _run_journaled(study, out_dir, target, batch, storage_url, jobs, new, progress,
+                              save)
 
 
-def _run_journaled(study, out_dir, target, batch, storage_url, jobs, new, progress):
+def _run_journaled(study, out_dir, target, batch, storage_url, jobs, new, progress, save):
     _wait_for_orphans(out_dir)
     if storage_url is None:
         prepare_journal(out_dir)
@@ -1083,7 +817,8 @@ def _run_journaled(study, out_dir, target, batch, storage_url, jobs, new, progre
         # (a chance constraint's grid would cost a probability a point: not estimated)
         if not record["feasible"] and not interrupted and study.min_pass_probability is None:
             record["what_it_would_take"] = thickness_needed(study)
-        write_json_atomic(out_dir / "best.json", record)
+        if save is not None:
+            save(out_dir, record)
     if interrupted:
         raise KeyboardInterrupt
     return record

@@ -37,10 +37,10 @@ from ..design import OUTPUT_UNITS
 from ..errors import StorageError, masked_url
 from ..quantities import STANDARD_GRAVITY, units_of
 from .optimize import (DESIGN_UNITS_OUT, STALE_SECONDS, constraint_names, distributions, evaluate,
-                       fail_stale, folder_lock, log_objective, naming_the_journal, prepare_journal,
-                       grid_points as screen_points, unusable_storage, storage_for, violations,
-                       warm_up, write_json_atomic)
-from ..filelock import output_set, refuse_foreign, write_text_atomic
+                       fail_stale, log_objective, prepare_journal,
+                       grid_points as screen_points, violations, warm_up)
+from .storage import folder_lock, naming_the_journal, storage_for, unusable_storage
+from ..filelock import refuse_foreign
 from ..study import DESIGN_VARIABLES, OBJECTIVES, StudyError
 from .workers import SOURCE as _SOURCE, counted, run_batches
 
@@ -49,7 +49,7 @@ if TYPE_CHECKING:  # annotations only
 
 __all__ = ["DEFAULT_POINTS", "MAX_POINTS", "GRID_POINTS", "SEARCH_BATCH", "HV_REFERENCE",
            "FrontPoint", "Front", "exact_front", "objective_values", "front_of", "knee_index",
-           "lightest_index", "normalised", "hypervolume", "front_csv", "front_record",
+           "lightest_index", "normalised", "hypervolume", "front_record",
            "search_summary", "pareto_study_name", "open_pareto_study", "run_pareto"]
 
 #: Front points by default (the two ends included), and the most --points allows.
@@ -641,44 +641,6 @@ def hypervolume(values, reference, low, high):
 
 # --- files -------------------------------------------------------------------------
 
-def _column(name, unit):
-    return f"{name} [{unit}]"
-
-
-def front_csv(front):
-    """The front as CSV text: sigma0, thickness, fibre_diameter and the two objectives,
-    SI, headers ``name [unit]``, one row per point sorted by the first objective.  An
-    objective that is a design variable (thickness) is its design column (no header
-    twice).
-
-    Parameters
-    ----------
-    front : Front
-
-    Returns
-    -------
-    str
-    """
-    extra = [j for j, n in enumerate(front.objectives) if n not in DESIGN_VARIABLES]
-    header = [_column(k, DESIGN_UNITS_OUT[k]) for k in DESIGN_VARIABLES]
-    in_g = []  # an acceleration also in multiples of standard gravity, as designers read it
-    for j in extra:
-        name = front.objectives[j]
-        header.append(_column(name, OBJECTIVES[name][1]))
-        if OBJECTIVES[name][1] == "m/s^2":
-            header.append(_column(name, "g0"))
-            in_g.append(j)
-    lines = [",".join(header)]
-    for p in front.points:
-        row = [p.design[k] for k in DESIGN_VARIABLES]
-        for j in extra:
-            row.append(p.values[j])
-            if j in in_g:
-                row.append(p.values[j] / STANDARD_GRAVITY)
-        lines.append(",".join(repr(float(x)) for x in row))
-    return "\n".join(lines) + "\n"
-
-
 def _point_json(p, names):
     return {
         "design": {k: {"value": p.design[k], "unit": DESIGN_UNITS_OUT[k]}
@@ -982,7 +944,7 @@ PARETO_FILES = ("pareto.csv", "pareto.png", "pareto.json")
 
 
 def run_pareto(study, *, out_dir, points=DEFAULT_POINTS, trials=None, storage_url=None,
-               figure=None):
+               save=None):
     """Compute the exact front, store it with a constrained NSGA-II search as a
     two-objective optuna study, write DIR/pareto.csv, pareto.json and, given ``figure``,
     pareto.png.
@@ -1000,10 +962,11 @@ def run_pareto(study, *, out_dir, points=DEFAULT_POINTS, trials=None, storage_ur
         ``[search] trials``); a rerun continues towards it.
     storage_url : str, optional
         An optuna database URL instead of the journal.
-    figure : callable, optional
-        ``figure(path, study, record, feasible, infeasible)`` draws pareto.png (the report
-        room's ``plots.pareto_figure``: :func:`xphd.workflows.run_pareto` passes it);
-        without it no figure is drawn.
+    save : callable, optional
+        ``save(out_dir, study, record, front, feasible, infeasible)`` writes the front's
+        files (pareto.csv, pareto.png, pareto.json) as one output set, and
+        ``save(out_dir, study, record)`` pareto.json alone, under the folder's lock
+        (:func:`xphd.workflows.run_pareto` passes it); without it nothing is written.
 
     Returns
     -------
@@ -1043,17 +1006,13 @@ def run_pareto(study, *, out_dir, points=DEFAULT_POINTS, trials=None, storage_ur
         record = front_record(study, front, summary)
         record["interrupted"] = interrupted
         record["figure"] = None
-        with output_set(out_dir, "pareto", PARETO_FILES):  # a kill: the old set or this one
-            write_text_atomic(out_dir / "pareto.csv", front_csv(front))
-            if figure is not None:
-                figure(out_dir / "pareto.png", study, record, feasible, infeasible)
-                record["figure"] = "pareto.png"
-            write_json_atomic(out_dir / "pareto.json", record)
-        if not interrupted:  # the artifacts copy the set's files: after its commit
+        if save is not None:
+            save(out_dir, study, record, front, feasible, infeasible)
+        if not interrupted and save is not None:  # the artifacts copy the set's files
             ids, noted = _attach(study, opt, out_dir, record)
             record["artifacts"] = {"store": str(out_dir / "artifacts"), "ids": ids,
                                    "dashboard_note": noted}
-            write_json_atomic(out_dir / "pareto.json", record)
+            save(out_dir, study, record)
     if interrupted:
         raise KeyboardInterrupt
     return record

@@ -40,8 +40,7 @@ if TYPE_CHECKING:  # annotations only
 __all__ = ["METHODS", "DEFAULT_SAMPLES", "INPUT_UNITS", "InputDistribution",
            "input_distributions", "check_samples", "sample_inputs", "evaluate_samples",
            "analysed_outputs", "limits_passed", "index_warnings", "run_sensitivity",
-           "write_sensitivity",
-           "stored_design", "SensitivityRun", "salib_problem", "scenario_arguments"]
+           "SENSITIVITY_FILES", "sensitivity_dataset", "stored_design", "SensitivityRun", "salib_problem", "scenario_arguments"]
 
 METHODS = ("sobol", "morris")
 #: Base samples N (Sobol': N (2D + 2) model runs per load case) or Morris trajectories
@@ -437,31 +436,6 @@ def sensitivity_dataset(run, study):
 
 #: The files of a sensitivity analysis (one set: a kill leaves the old one or the new one).
 SENSITIVITY_FILES = ("sensitivity.png", "sensitivity.nc", "sensitivity.json")
-
-
-def write_sensitivity(out_dir, run, study, figure=None, dataset=None):
-    """Write sensitivity.png, sensitivity.nc and (last) sensitivity.json into ``out_dir``;
-    return the file names.
-
-    ``figure(path, first_output, inputs, study_name)`` draws sensitivity.png and returns
-    its name (the report room's ``plots.sensitivity_figure``); ``dataset(path, data_vars,
-    coords, attrs)`` writes sensitivity.nc and returns its name (the store room's
-    ``sweep.write_netcdf``): :func:`xphd.workflows.write_sensitivity` passes both; without
-    them there is no figure or no dataset."""
-    from ..filelock import output_set
-    from .optimize import write_json_atomic
-
-    out_dir = Path(out_dir)
-    names = []
-    first = run.record["outputs"][0]
-    with output_set(out_dir, "sensitivity", SENSITIVITY_FILES):  # the old set or this one
-        if first["indices"] is not None and figure is not None:
-            names.append(figure(out_dir / "sensitivity.png", first, run.record["inputs"],
-                                study.name))
-        if dataset is not None:
-            names.append(dataset(out_dir / "sensitivity.nc", *sensitivity_dataset(run, study)))
-        write_json_atomic(out_dir / "sensitivity.json", run.record)
-    return ["sensitivity.json", *names]
 
 
 def stored_design(study, out_dir):

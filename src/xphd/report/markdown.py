@@ -1,0 +1,247 @@
+"""recommendation.md: the recommendation's record as markdown for a colleague (the
+design, its load cases and limits in the designer's units, where the model holds, the
+robustness, the chance constraint and the sensitivity)."""
+import math
+
+from ..catalogue import STANDARD_GRAVITY
+from ..quantities import format_si
+
+__all__ = ["recommendation_markdown"]
+
+
+def _load_case_input_lines(rec):
+    """The load cases restated (markdown lines)."""
+    lines = ["## The load case" + ("s" if len(rec["load_case_inputs"]) > 1 else ""), "",
+             "| load case | impactor mass | radius | velocity (free-fall height) | viscosity "
+             "| alpha_bar | k | anvil |", "|---|---|---|---|---|---|---|---|"]
+    for c in rec["load_case_inputs"]:
+        anvil = c["anvil_radius"]["value"]
+        anvil = "flat" if not math.isfinite(anvil) else f"sphere, {_si(anvil, 'm')}"
+        lines.append(f"| {c['name']} | {c['mass']['value']:.4g} kg | "
+                     f"{_si(c['radius']['value'], 'm')} | {c['velocity']['value']:.4g} m/s "
+                     f"({_si(c['drop_height']['value'], 'm')}) | "
+                     f"{c['viscosity']['value'] * 1e3:.4g} mPa s | {c['alpha_bar']['value']:g} | "
+                     f"{c['kozeny_k']['value']:g} | {anvil} |")
+    return lines + [""]
+
+
+def _limit_text(value, unit):
+    """A limit or bound with its unit (accelerations also in g)."""
+    value = float(value)  # a record's non-finite values are the strings "inf", "nan"
+    if unit == "m/s^2":
+        return f"{value:.4g} m/s^2 ({value / STANDARD_GRAVITY:.4g} g)"
+    if unit in ("1", ""):
+        return f"{value:.4g}"
+    return _si(value, unit)
+
+
+def _sensitivity_lines(rec):
+    sens = rec.get("sensitivity")
+    if not sens:
+        return []
+    lines = ["## Sensitivity to the [uncertainty] inputs", ""]
+    if "error" in sens:
+        return lines + [f"Not computed: {sens['error']}", ""]
+    lines += [f"Sobol' indices of ln peak force (worst load case), N = {sens['samples']} "
+              f"({sens['model_runs']:,} model runs); most important: "
+              f"**{sens['most_important']}**.", "",
+              "| input | distribution | S1 | ST |", "|---|---|---|---|"]
+    lines += [f"| {name} | {row['distribution']} | {row['S1']:.3f} +- {row['S1_conf']:.3f} | "
+              f"{row['ST']:.3f} +- {row['ST_conf']:.3f} |"
+              for name, row in sens["indices"].items()]
+    lines += ["", "| limit (every load case) | probability of passing |", "|---|---|"]
+    lines += [f"| {name} | {row['probability']:.2%} +- {row['standard_error']:.2%} |"
+              for name, row in sens["probability_of_passing"].items()]
+    q = sens["peak_force_quantiles"]
+    lines += ["", f"Peak force quantiles: 5 % {_si(q['5%'], 'N')}, 50 % {_si(q['50%'], 'N')}, "
+                  f"95 % {_si(q['95%'], 'N')}.", ""]
+    lines += [f"- {w}" for w in sens["warnings"]] + ([""] if sens["warnings"] else [])
+    return lines
+
+
+def _si(value, unit, digits=4):
+    return format_si(value, unit, digits)
+
+
+def _load_case_lines(rec):
+    """The load cases and every limit in each, with its margin (markdown lines)."""
+    lines = [f"## Load cases (objective: minimise {rec['objective']['name']}, worst case; "
+             f"the table above is the governing case, {rec['governing_load_case']!r})", "",
+             "| load case | limit | value | limit value | margin | verdict |",
+             "|---|---|---|---|---|---|"]
+    for case in rec["load_cases"]:
+        for row in case["limits"]:
+            unit = row["unit"]
+            margin = row["margin"]
+            lines.append(f"| {case['name']} | {row['name']} | {_si(row['value'], unit)} | "
+                         f"{_si(row['limit'], unit)} | "
+                         f"{margin if isinstance(margin, str) else f'{margin + 0.0:+.2%}'} | "
+                         f"{'pass' if row['passes'] else 'FAIL'} |")
+    lines.append("")
+    if rec.get("standard"):
+        std = rec["standard"]
+        changed = bool(std.get("changes"))
+        lines += [f"Standard **{std['name']}** ({std['title']})"
+                  + (f": a pass above is a pass of these changes, not of {std['preset']}"
+                     if changed else "") + ". Sources: " + "; ".join(std["sources"]) + ".",
+                  ""]
+        lines += [f"- unverified: {t}" for t in std["unverified"]]
+        note = f"note on {std['preset']} as published" if changed else "note"
+        lines += [f"- {note}: {t}" for t in std["notes"]] + [""]
+    return lines
+
+
+def _validity_lines(rec):
+    """The table of the model's assumptions for the governing load case."""
+    lines = ["## Where the model holds", "",
+             f"Governing load case `{rec['governing_load_case']}`:", "",
+             "| assumption | value | limit | holds | source of the limit |",
+             "|---|---|---|---|---|"]
+    for item in rec["validity"]:
+        sign = "<=" if item["kind"] == "max" else ">="
+        value = item["value"] if isinstance(item["value"], str) else f"{item['value']:.3g}"
+        if item["holds"] is None:  # not applicable (a flat face's footprint): no number
+            value = "-"
+        holds = {True: "yes", False: "**no**", None: "n/a"}[item["holds"]]
+        lines.append(f"| {item['code']} ({item['quantity']}) | {value} | {sign} "
+                     f"{item['limit']:g} | {holds} | {item['source']} |")
+    return lines + [""]
+
+
+def _chance_lines(rec):
+    """The probability of passing of a chance-constrained answer (nothing otherwise)."""
+    chance = rec.get("pass_probability")
+    if not chance:
+        return []
+    lines = ["## Probability of passing", "",
+             f"Over the study's uncertain inputs ({'; '.join(f'{k}: {v}' for k, v in chance['inputs'].items())}), "
+             f"the design meets every limit in every load case with probability "
+             f"**{chance['value']:.4f} +- {chance['standard_error']:.4f}** (target "
+             f"{chance['target']:g}; verified on {chance['samples']:,} fresh samples, "
+             f"governing limit `{chance['governing_limit']}`).", "",
+             "| load case | probability of passing |", "|---|---|"]
+    lines += [f"| {name} | {c['value']:.4f} +- {c['standard_error']:.4f} |"
+              for name, c in chance["load_cases"].items()]
+    lines += ["", "The trade-off with thickness and the robustness below are at the "
+              "nominal scenario (every limit at the study's values), not at the "
+              "probability of passing.", ""]
+    return lines
+
+
+def _force_in_g(force, mass, limit=None):
+    """A force with the deceleration it gives the impactor, in g0, flagged past an
+    acceleration limit [m/s^2] (designers read g; a table of kN alone hides a fail)."""
+    if force is None:
+        return "-"
+    force = float(force)  # a record's non-finite values are the strings "inf", "nan"
+    if not math.isfinite(force):
+        return _si(force, "N")
+    g = force / (mass * STANDARD_GRAVITY)
+    flag = ("" if limit is None else
+            f", **above the {limit / STANDARD_GRAVITY:.4g} g limit**"
+            if force / mass > limit * (1 + 1e-12) else "")
+    return f"{_si(force, 'N')} ({g:.4g} g{flag})"
+
+
+def recommendation_markdown(study, rec):
+    d, o = rec["design"], rec["outputs"]
+    mass = float(study.scenario_kwargs()["mass"])  # the governing case's impactor
+    a_limit = study.constraints.get("max_peak_acceleration")
+    in_g = lambda f: _force_in_g(f, mass, a_limit)  # noqa: E731
+    obj_name, obj_unit = rec["tradeoff_objective"]["name"], rec["tradeoff_objective"]["unit"]
+    obj_label = obj_name.replace("_", " ")
+    v = lambda k: o[k]["value"]
+    lines = [f"# Recommendation for study `{study.name}`", "",
+             f"From `{study.path}` (content hash `{rec['content_hash'][:12]}`), xphd "
+             f"{rec['xphd_version']}, {rec['created']}.", "",
+             *_load_case_input_lines(rec),
+             "## Recommended layer", "",
+             "| quantity | value |", "|---|---|",
+             f"| initial compactness sigma0 | {d['sigma0']['value']:.4f} |",
+             f"| initial porosity | {d['porosity']['value']:.2%} |",
+             f"| thickness h0 | {_si(d['thickness']['value'], 'm')} |",
+             f"| fibre diameter d_f | {_si(d['fibre_diameter']['value'], 'm')} |", "",
+             "## What it achieves", "",
+             "| quantity | value |", "|---|---|",
+             f"| peak impact force | {_si(v('peak_force'), 'N')} |",
+             f"| peak deceleration | {_limit_text(v('peak_acceleration'), 'm/s^2')} |",
+             f"| final thickness | {_si(v('final_thickness'), 'm')} |",
+             f"| final porosity | {v('final_porosity'):.2%} |",
+             f"| stroke | {_si(v('stroke'), 'm')} |",
+             f"| time to peak | {_si(rec['history']['time_to_peak']['value'], 's')} |",
+             f"| pulse duration | {_si(rec['history']['pulse_duration']['value'], 's')} "
+             f"({rec['history']['pulse_duration']['definition']}) |",
+             f"| efficiency vs ideal absorber | {v('efficiency'):.1%} |",
+             f"| mean pressure at the force peak | {_si(v('peak_mean_pressure'), 'Pa')} |",
+             f"| max centre pressure (over the impact) | "
+             f"{_si(v('max_centre_pressure'), 'Pa')} |",
+             f"| areal mass (imbibed) | {v('areal_mass'):.3g} kg/m^2 |",
+             f"| same layer on a rigid backing | "
+             f"{_si(rec['rigid_backing']['peak_force']['value'], 'N')} peak |", "",
+             *_chance_lines(rec),
+             *_load_case_lines(rec),
+             *_validity_lines(rec),
+             "Dimensionless groups: " + ", ".join(
+                 f"{k} = {x:.4g}" for k, x in rec["dimensionless"].items()), "",
+             "![force against time](force_time.png)", "",
+             "![deceleration against time, every load case, with the limit]"
+             "(acceleration_time.png)", "",
+             "![force against layer thickness](force_thickness.png)", "",
+             "![peak force over sigma0 and fibre diameter](peak_force_map.png)", "",
+             "## Trade-off with thickness", "",
+             f"Best {obj_label} at each layer thickness (sigma0 and d_f optimised, every "
+             "limit met in every load case):", "",
+             f"| thickness | best {obj_label} |", "|---|---|"]
+    best_text = in_g if obj_name == "peak_force" else (  # noqa: E731
+        lambda value: _limit_text(value, obj_unit))
+    lines += [f"| {_si(r['thickness'], 'm')} | "
+              + (best_text(r["best_peak_force"])
+                 if r["best_peak_force"] is not None and math.isfinite(r["best_peak_force"])
+                 else "no feasible design") + " |"
+              for r in rec["tradeoff"]]
+    lines += ["", "![trade-off](tradeoff.png)", "", "## Robustness", "",
+              f"alpha_bar in [{min(rec['robustness']['alpha_bar']):g}, "
+              f"{max(rec['robustness']['alpha_bar']):g}] and k in "
+              f"[{min(rec['robustness']['kozeny_k']):g}, {max(rec['robustness']['kozeny_k']):g}]"
+              f": the recommended design's peak force spans "
+              f"{in_g(min(map(min, rec['robustness']['peak_force']['value'])))} to "
+              f"{in_g(rec['robustness']['worst_peak_force']['value'])} (governing load "
+              f"case `{rec['governing_load_case']}`, {mass:.4g} kg).", ""]
+    rb = rec["robustness"]["robust_design"]
+    if rb:
+        lines += ["| design | sigma0 | thickness | fibre diameter | nominal peak | worst case |",
+                  "|---|---|---|---|---|---|",
+                  f"| nominal optimum | {d['sigma0']['value']:.4f} | "
+                  f"{_si(d['thickness']['value'], 'm')} | "
+                  f"{_si(d['fibre_diameter']['value'], 'm')} | {in_g(v('peak_force'))} | "
+                  f"{in_g(rec['robustness']['worst_peak_force']['value'])} |",
+                  f"| min-max (robust) | {rb['design']['sigma0']:.4f} | "
+                  f"{_si(rb['design']['thickness'], 'm')} | "
+                  f"{_si(rb['design']['fibre_diameter'], 'm')} | "
+                  f"{in_g(rb['nominal_peak_force'])} | {in_g(rb['worst_peak_force'])} |",
+                  ""]
+    lines += ["![robustness](robustness.png)", "", "## Active bounds and constraints", ""]
+    if rec["active_limits"] is None:
+        lines.append("Not computed for a chance-constrained study: relaxing a limit "
+                     "re-optimises at the nominal scenario, not at the probability of "
+                     "passing.")
+    elif rec["active_limits"]:
+        lines += ["Limits the recommended layer sits on. A binding constraint is expected "
+                  "for a designed layer (it is what the design was asked to meet); the gain "
+                  f"is the relative decrease of the objective ({obj_label}) when the limit "
+                  "is relaxed by 10 % (a bound: by 10 % of its range).", "",
+                  f"| limit | kind | now | relaxed to | {obj_label} gain |",
+                  "|---|---|---|---|---|"]
+        for r in rec["active_limits"]:
+            gain = "n/a" if r["peak_force_gain"] is None else f"{r['peak_force_gain']:.2%}"
+            relaxed = "-" if r["relaxed_to"] is None else _limit_text(r["relaxed_to"],
+                                                                      r["unit"])
+            kind = ("bound of the search box" if r["what"].startswith("design.")
+                    else "constraint, binding")
+            lines.append(f"| {r['what']} | {kind} | {_limit_text(r['now'], r['unit'])} | "
+                         f"{relaxed} | {gain} |")
+    else:
+        lines.append("None: the optimum is interior.")
+    lines += ["", *_sensitivity_lines(rec)]
+    lines += ["## Warnings", ""] + [f"- {w}" for w in rec["warnings"]] + [""]
+    return "\n".join(lines)

@@ -1,0 +1,44 @@
+"""Tables as text: CSV renderings of the searches' results (SI, headers ``name [unit]``)."""
+from ..catalogue import STANDARD_GRAVITY
+from ..search.optimize import DESIGN_UNITS_OUT
+from ..study import DESIGN_VARIABLES, OBJECTIVES
+
+__all__ = ["front_csv"]
+
+
+def _column(name, unit):
+    return f"{name} [{unit}]"
+
+
+def front_csv(front):
+    """The front as CSV text: sigma0, thickness, fibre_diameter and the two objectives,
+    SI, headers ``name [unit]``, one row per point sorted by the first objective.  An
+    objective that is a design variable (thickness) is its design column (no header
+    twice).
+
+    Parameters
+    ----------
+    front : Front
+
+    Returns
+    -------
+    str
+    """
+    extra = [j for j, n in enumerate(front.objectives) if n not in DESIGN_VARIABLES]
+    header = [_column(k, DESIGN_UNITS_OUT[k]) for k in DESIGN_VARIABLES]
+    in_g = []  # an acceleration also in multiples of standard gravity, as designers read it
+    for j in extra:
+        name = front.objectives[j]
+        header.append(_column(name, OBJECTIVES[name][1]))
+        if OBJECTIVES[name][1] == "m/s^2":
+            header.append(_column(name, "g0"))
+            in_g.append(j)
+    lines = [",".join(header)]
+    for p in front.points:
+        row = [p.design[k] for k in DESIGN_VARIABLES]
+        for j in extra:
+            row.append(p.values[j])
+            if j in in_g:
+                row.append(p.values[j] / STANDARD_GRAVITY)
+        lines.append(",".join(repr(float(x)) for x in row))
+    return "\n".join(lines) + "\n"
