@@ -176,6 +176,21 @@ def test_a_shipped_law_cannot_be_declared_twice_or_removed():
 def test_standard_gravity_is_the_cgpm_value():
     """g0 = 9.80665 m/s^2 exactly (3rd CGPM, 1901), the one the HIC and "g" limits use."""
     from xphd.quantities import STANDARD_GRAVITY as from_quantities
-    from xphd.standards import G0
+    from xphd.standards import STANDARD_GRAVITY as from_standards
 
-    assert catalogue.STANDARD_GRAVITY == 9.80665 == from_quantities == G0
+    assert catalogue.STANDARD_GRAVITY == 9.80665 == from_quantities == from_standards
+
+
+def test_the_nomenclature_page_is_the_table_of_quantities():
+    """docs/nomenclature.md holds xphd.quantities.QUANTITIES, rendered, between its
+    markers: one vocabulary, written once."""
+    from xphd.quantities import QUANTITIES, nomenclature_table
+
+    page = (Path(__file__).resolve().parent.parent / "docs" / "nomenclature.md").read_text(
+        encoding="utf-8")
+    begin, end = "<!-- nomenclature:begin -->\n", "<!-- nomenclature:end -->"
+    assert page[page.index(begin) + len(begin):page.index(end)] == nomenclature_table()
+    assert all(q.symbol and q.unit for q in QUANTITIES.values())
+    for name in catalogue.permeability_laws() + catalogue.shape_names() + tuple(
+            catalogue.INJURY_CRITERIA):
+        assert f"`{name}`" in page, name

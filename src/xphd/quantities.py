@@ -16,16 +16,19 @@ from .domain import BOTTOM_OUT_PERCENT
 
 from .catalogue import STANDARD_GRAVITY  # m/s^2: the "g" of test standards
 
-__all__ = ["Quantity", "QUANTITIES", "units_of", "unit_registry", "format_si", "si_prefix",
+__all__ = ["Quantity", "QUANTITIES", "nomenclature_table", "units_of", "unit_registry",
+           "format_si", "si_prefix",
            "STANDARD_GRAVITY", "quantity_text_problem", "parse_quantity_text", "NUMBER_PATTERN"]
 
 
 @dataclass(frozen=True)
 class Quantity:
-    """A named quantity of xphd: its SI unit ("1" for dimensionless) and what it is."""
+    """A named quantity of xphd: its SI unit ("1" for dimensionless), what it is, and its
+    symbol in docs/ and the paper (docs/nomenclature.md is this table)."""
 
     unit: str
     description: str
+    symbol: str = ""
 
 
 #: THE table of xphd's quantities: every input of evaluate_design, every output
@@ -33,58 +36,89 @@ class Quantity:
 #: tables of design, optimize and sweep are views of this one.
 QUANTITIES = {
     # the design and its scenario (inputs)
-    "sigma0": Quantity("1", "initial compactness (1 - initial porosity)"),
-    "thickness": Quantity("m", "initial layer thickness h_0"),
-    "fibre_diameter": Quantity("m", "fibre diameter d_f"),
-    "mass": Quantity("kg", "impacting mass"),
-    "radius": Quantity("m", "impactor radius rho_i"),
-    "velocity": Quantity("m/s", "impact velocity"),
-    "viscosity": Quantity("Pa*s", "liquid viscosity"),
-    "kozeny_k": Quantity("1", "Kozeny-Carman factor k (eq. 6)"),
+    "sigma0": Quantity("1", "initial compactness (1 - initial porosity)", symbol="sigma_0"),
+    "thickness": Quantity("m", "initial layer thickness h_0", symbol="h_0"),
+    "fibre_diameter": Quantity("m", "fibre diameter d_f", symbol="d_f"),
+    "mass": Quantity("kg", "impacting mass", symbol="M"),
+    "radius": Quantity("m", "impactor radius rho_i", symbol="rho_i"),
+    "velocity": Quantity("m/s", "impact velocity", symbol="w_0"),
+    "viscosity": Quantity("Pa*s", "liquid viscosity", symbol="eta"),
+    "kozeny_k": Quantity("1", "Kozeny-Carman factor k (eq. 6)", symbol="k"),
     "forchheimer": Quantity("1", "Forchheimer coefficient C_F of -dp/dr = (eta / phi) u + "
-                                 "C_F rho_l u^2 / sqrt(phi) (docs/forchheimer.md)"),
-    "alpha_bar": Quantity("1", "complex parameter of the backing (eq. 2)"),
-    "fibre_density": Quantity("kg/m^3", "density of the fibres"),
-    "liquid_density": Quantity("kg/m^3", "density of the liquid"),
-    "anvil_radius": Quantity("m", "radius of a curved anvil (inf: flat)"),
+                                 "C_F rho_l u^2 / sqrt(phi) (docs/forchheimer.md)",
+        symbol="C_F"),
+    "alpha_bar": Quantity("1", "complex parameter of the backing (eq. 2)", symbol="alpha_bar"),
+    "fibre_density": Quantity("kg/m^3", "density of the fibres", symbol="rho_f"),
+    "liquid_density": Quantity("kg/m^3", "density of the liquid", symbol="rho_l"),
+    "anvil_radius": Quantity("m", "radius of a curved anvil (inf: flat)", symbol="R_anvil"),
     "edge_radius": Quantity("m", "radius of a kerbstone (curbstone) anvil's striking edge "
-                                 "(docs/kerbstone.md)"),
-    "edge_angle": Quantity("rad", "angle between a kerbstone (curbstone) anvil's two faces"),
-    "half_width": Quantity("m", "half width of a flat strip impactor (docs/impactors.md)"),
-    "length": Quantity("m", "length of a strip or cylinder impactor (docs/impactors.md)"),
-    "drop_height": Quantity("m", "drop height (velocity sqrt(2 g0 h))"),
-    "density": Quantity("kg/m^3", "liquid density (areal mass only)"),
+                                 "(docs/kerbstone.md)",
+        symbol="r_edge"),
+    "edge_angle": Quantity("rad", "angle between a kerbstone (curbstone) anvil's two faces",
+        symbol="theta_edge"),
+    "half_width": Quantity("m", "half width of a flat strip impactor (docs/impactors.md)",
+        symbol="b"),
+    "length": Quantity("m", "length of a strip or cylinder impactor (docs/impactors.md)",
+        symbol="L"),
+    "drop_height": Quantity("m", "drop height (velocity sqrt(2 g0 h))", symbol="h_drop"),
+    "density": Quantity("kg/m^3", "liquid density (areal mass only)", symbol="rho_l"),
     # what a design achieves (outputs)
-    "peak_force": Quantity("N", "peak impact force F_S (eq. 18)"),
-    "log_peak_force": Quantity("ln(N)", "ln(peak_force / 1 N), finite past the double range"),
-    "peak_acceleration": Quantity("m/s^2", "peak deceleration of the impactor, peak_force / M"),
-    "final_thickness": Quantity("m", "layer thickness where the ball stops, h_mf"),
-    "stroke": Quantity("m", "h_0 - h_mf, how far the ball travels into the layer"),
-    "peak_thickness": Quantity("m", "layer thickness at the force peak"),
-    "final_porosity": Quantity("1", "porosity when the ball stops"),
-    "h_final": Quantity("1", "dimensionless final thickness H_mf = h_mf/h_0"),
-    "log_gap_final": Quantity("1", "ln(H_mf - sigma0)"),
-    "h_peak": Quantity("1", "dimensionless thickness at the force peak"),
-    "force_peak_bar": Quantity("1", "peak dimensionless impact force F_bar_S (eq. 18)"),
-    "log_force_peak_bar": Quantity("1", "ln of the peak dimensionless impact force"),
-    "mass_bar": Quantity("1", "dimensionless mass M D w_0 / (eta rho_i^2 h_0^2)"),
-    "permeability_d": Quantity("m^2", "D = d_f^2 / (16 k) of eq. (6)"),
-    "efficiency": Quantity("1", "ideal constant-force absorber force / peak force"),
+    "peak_force": Quantity("N", "peak impact force F_S (eq. 18)", symbol="F_S,max"),
+    "log_peak_force": Quantity("ln(N)", "ln(peak_force / 1 N), finite past the double range",
+        symbol="ln F_S,max"),
+    "peak_acceleration": Quantity("m/s^2", "peak deceleration of the impactor, peak_force / M",
+        symbol="a_max"),
+    "final_thickness": Quantity("m", "layer thickness where the ball stops, h_mf",
+        symbol="h_mf"),
+    "stroke": Quantity("m", "h_0 - h_mf, how far the ball travels into the layer",
+        symbol="h_0 - h_mf"),
+    "peak_thickness": Quantity("m", "layer thickness at the force peak",
+        symbol="h_m at F_S,max"),
+    "final_porosity": Quantity("1", "porosity when the ball stops",
+        symbol="1 - sigma_0 / H_mf"),
+    "h_final": Quantity("1", "dimensionless final thickness H_mf = h_mf/h_0", symbol="H_mf"),
+    "log_gap_final": Quantity("1", "ln(H_mf - sigma0)", symbol="ln(H_mf - sigma_0)"),
+    "h_peak": Quantity("1", "dimensionless thickness at the force peak",
+        symbol="H_m at F_bar_S,max"),
+    "force_peak_bar": Quantity("1", "peak dimensionless impact force F_bar_S (eq. 18)",
+        symbol="F_bar_S,max"),
+    "log_force_peak_bar": Quantity("1", "ln of the peak dimensionless impact force",
+        symbol="ln F_bar_S,max"),
+    "mass_bar": Quantity("1", "dimensionless mass M D w_0 / (eta rho_i^2 h_0^2)",
+        symbol="M_bar"),
+    "permeability_d": Quantity("m^2", "D = d_f^2 / (16 k) of eq. (6)", symbol="D"),
+    "efficiency": Quantity("1", "ideal constant-force absorber force / peak force",
+        symbol="eta_abs"),
     "peak_mean_pressure": Quantity(
         "Pa", "mean pressure over the footprint at the moment of peak force (not its "
-              "maximum over time, nor the centre pressure)"),
+              "maximum over time, nor the centre pressure)",
+        symbol="p_mean"),
     "max_centre_pressure": Quantity(
-        "Pa", "largest pressure at the contact centre over the impact (eq. 12 at x = 0)"),
-    "thickness_ratio": Quantity("1", "h_0 / rho: thin layer when <= 0.5 (xphd.validity)"),
+        "Pa", "largest pressure at the contact centre over the impact (eq. 12 at x = 0)",
+        symbol="p_c,max"),
+    "thickness_ratio": Quantity("1", "h_0 / rho: thin layer when <= 0.5 (xphd.validity)",
+        symbol="h_0 / rho"),
     "footprint_ratio": Quantity(
-        "1", "R* / rho at the force peak: parabolic gap when <= 0.6 (xphd.validity)"),
+        "1", "R* / rho at the force peak: parabolic gap when <= 0.6 (xphd.validity)",
+        symbol="R* / rho"),
     "pore_reynolds": Quantity(
         "1", "largest pore Reynolds number over the impact: Darcy flow when <= 1 "
-             "(xphd.validity)"),
-    "areal_mass": Quantity("kg/m^2", "mass of the imbibed layer per unit area"),
-    "bottomed_out": Quantity("1", f"1 where the final porosity is below {BOTTOM_OUT_PERCENT}"),
-    "hic": Quantity("1", "Head Injury Criterion over windows up to hic_window"),
+             "(xphd.validity)",
+        symbol="Re_p"),
+    "areal_mass": Quantity("kg/m^2", "mass of the imbibed layer per unit area", symbol="m_A"),
+    "bottomed_out": Quantity("1", f"1 where the final porosity is below {BOTTOM_OUT_PERCENT}",
+        symbol="-"),
+    "hic": Quantity("1", "Head Injury Criterion over windows up to hic_window", symbol="HIC"),
 }
+
+
+def nomenclature_table() -> str:
+    """:data:`QUANTITIES` as the markdown table of docs/nomenclature.md (name, symbol, SI
+    unit, what it is), in the table's order."""
+    rows = ["| name | symbol | unit | what it is |", "|---|---|---|---|"]
+    rows += [f"| `{name}` | {q.symbol} | {q.unit} | {q.description.replace('|', '/')} |"
+             for name, q in QUANTITIES.items()]
+    return "\n".join(rows) + "\n"
 
 
 def units_of(names: Iterable[str]) -> dict[str, str]:

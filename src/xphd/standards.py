@@ -17,7 +17,7 @@ on a dome anvil is the sphere case with the dome's radius and the striker's mass
 import math
 from dataclasses import dataclass, field
 
-from .catalogue import STANDARD_GRAVITY as G0  # m/s^2, standard gravity
+from .catalogue import STANDARD_GRAVITY  # m/s^2, standard gravity
 from .domain import EDGE_ANVILS
 
 __all__ = ["Standard", "STANDARDS", "get_standard"]
