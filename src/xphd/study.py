@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .catalogue.design import DESIGN
 from .catalogue.groups import permeability_scale
 from .catalogue import (DEFAULT_LAW, FORCHHEIMER, INJURY_CRITERIA, SPHERE, STANDARD_GRAVITY,
                         law_named, permeability_laws, refusal, shape_named)
@@ -35,7 +36,7 @@ __all__ = ["StudyError", "Study", "load_study", "parse_study", "parse_quantity",
            "MAX_TRIALS", "WORK_LIMIT_SECONDS", "trials_refusal"]
 
 SAMPLERS = ("tpe", "random", "cmaes", "qmc")
-DESIGN_VARIABLES = ("sigma0", "thickness", "fibre_diameter")
+DESIGN_VARIABLES = tuple(DESIGN)  # the catalogue's design variables, in record order
 SCENARIO_KEYS = ("mass", "velocity", "alpha_bar", "kozeny_k", "viscosity")
 #: Points per sweep block: below 16 the per-block overhead (a write, a flush, a
 #: mark) dominates; above ~4e6 one block's ten variables need gigabytes of memory.

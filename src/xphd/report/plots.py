@@ -26,6 +26,7 @@ from ..solver.model import equivalent_radius, lift_force, lift_scale, pressure  
 from ..search.optimize import grid_points, objective  # noqa: E402
 from ..search.recommend import CaseHistory  # noqa: E402
 from ..catalogue import INJURY_CRITERIA  # noqa: E402
+from ..catalogue.design import design_axis  # noqa: E402
 from ..quantities import STANDARD_GRAVITY, si_prefix  # noqa: E402
 from ..study import OBJECTIVES  # noqa: E402
 
@@ -288,9 +289,7 @@ def _peak_force_map(path, study, full_study, params):
     axes = {}
     for key in ("sigma0", "fibre_diameter"):
         lo, hi = box[key]
-        axes[key] = (np.array([lo]) if key not in free else
-                     np.geomspace(lo, hi, n) if key == "fibre_diameter" else
-                     np.linspace(lo, hi, n))
+        axes[key] = np.array([lo]) if key not in free else design_axis(key, lo, hi, n)
     ss, dd = np.meshgrid(axes["sigma0"], axes["fibre_diameter"], indexing="ij")
     grid = {"sigma0": ss, "thickness": np.full_like(ss, params["thickness"]),
             "fibre_diameter": dd}

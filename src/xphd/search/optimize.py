@@ -38,6 +38,7 @@ from ..interrupt import StopRequest
 from ..design import (BOTTOM_OUT_POROSITY, OUTPUT_UNITS, DesignResult, evaluate_design,
                       head_injury_criterion)
 from ..catalogue import INJURY_CRITERIA, SPHERE, law_named
+from ..catalogue.design import design_axis, from_unit_position, log_scaled, unit_position
 from ..errors import StorageError, XphdError, masked_url, without_secrets
 from ..quantities import units_of
 from ..validity import diagnose
@@ -183,7 +184,7 @@ def distributions(study):
     out = {}
     for key in study.free_variables():
         low, high = study.box[key]
-        out[key] = FloatDistribution(low, high, log=(key == "fibre_diameter"))
+        out[key] = FloatDistribution(low, high, log=log_scaled(key))
     return out
 
 
@@ -325,9 +326,9 @@ def bound_warnings(study, params):
     for key in study.free_variables():
         lo, hi = study.box[key]
         x = float(params[key])
-        span = math.log(hi / lo) if key == "fibre_diameter" else hi - lo
+        span = math.log(hi / lo) if log_scaled(key) else hi - lo
         for side, b in (("lower", lo), ("upper", hi)):
-            d = abs(math.log(x / b)) if key == "fibre_diameter" else abs(x - b)
+            d = abs(math.log(x / b)) if log_scaled(key) else abs(x - b)
             if d <= 1e-6 * span:
                 out.append(f"the optimum sits on the {side} bound of design.{key} ({b:g}): "
                            "the box, not the physics, limits it")
@@ -339,9 +340,7 @@ def bound_warnings(study, params):
 def to_unit_box(study, key, x):
     """A design value as its position in [0, 1] along the box (log scale for d_f)."""
     low, high = study.box[key]
-    if key == "fibre_diameter":
-        return (math.log(x) - math.log(low)) / (math.log(high) - math.log(low))
-    return (x - low) / (high - low)
+    return unit_position(key, low, high, x)
 
 
 def from_unit_box(study, key, z):
@@ -351,11 +350,7 @@ def from_unit_box(study, key, z):
     after the transform, so that optuna and the files only ever see values in range."""
     low, high = study.box[key]
     z = min(max(z, 0.0), 1.0)
-    if key == "fibre_diameter":
-        x = math.exp(math.log(low) + z * (math.log(high) - math.log(low)))
-    else:
-        x = low + z * (high - low)
-    return min(max(x, low), high)
+    return min(max(from_unit_position(key, low, high, z), low), high)
 
 
 #: A polished design meets each limit by at least this much (relative, 1e-10): an active
@@ -950,10 +945,7 @@ def thickness_needed(study, factors=(1.25, 1.5, 2.0, 3.0, 4.0), points=21):
         box = dict(study.box, thickness=(low, high * factor))
         relaxed = dataclasses.replace(study, box=box)
         points = grid_points(relaxed, points)  # thickness is free here even if fixed before
-        axes = [np.linspace(*box[k], points) if box[k][0] < box[k][1] else np.array([box[k][0]])
-                for k in DESIGN_VARIABLES]
-        if box["fibre_diameter"][0] < box["fibre_diameter"][1]:
-            axes[2] = np.geomspace(*box["fibre_diameter"], points)
+        axes = [design_axis(k, *box[k], points) for k in DESIGN_VARIABLES]
         grid = dict(zip(DESIGN_VARIABLES, (g.ravel() for g in np.meshgrid(*axes,
                                                                          indexing="ij"))))
         thinnest = dataclasses.replace(relaxed, objective="thickness", objectives=("thickness",))

@@ -39,6 +39,7 @@ from ..quantities import STANDARD_GRAVITY, units_of
 from .optimize import (DESIGN_UNITS_OUT, STALE_SECONDS, constraint_names, distributions, evaluate,
                        fail_stale, log_objective, prepare_journal,
                        grid_points as screen_points, violations, warm_up)
+from ..catalogue.design import from_unit_position
 from .storage import folder_lock, naming_the_journal, storage_for, unusable_storage
 from ..filelock import refuse_foreign
 from ..study import DESIGN_VARIABLES, OBJECTIVES, StudyError
@@ -150,10 +151,7 @@ class _Problem:
                 out[key] = np.full(z.shape[0], low)
                 continue
             col = z[:, self.free.index(key)]
-            if key == "fibre_diameter":
-                x = np.exp(math.log(low) + col * (math.log(high) - math.log(low)))
-            else:
-                x = low + col * (high - low)
+            x = from_unit_position(key, low, high, col)
             # the box's faces exactly (exp(log(low)) rounds off low), never beyond them
             x = np.where(col <= 0.0, low, np.where(col >= 1.0, high, x))
             out[key] = np.clip(x, low, high)

@@ -15,6 +15,7 @@ from scipy.optimize import minimize
 
 from .. import __version__
 from ..catalogue import hic_name
+from ..catalogue.design import design_axis, log_scaled
 from ..domain import BOTTOM_OUT_PERCENT, MODEL_DOMAIN
 from ..design import (BOTTOM_OUT_POROSITY, OUTPUT_UNITS, STANDARD_GRAVITY, evaluate_design,
                       impact_history)
@@ -44,13 +45,7 @@ def _grid(study, n):
     n = grid_points(study, n)
     axes = []
     for key in DESIGN_VARIABLES:
-        lo, hi = study.box[key]
-        if lo == hi:
-            axes.append(np.array([lo]))
-        elif key == "fibre_diameter":
-            axes.append(np.geomspace(lo, hi, n))
-        else:
-            axes.append(np.linspace(lo, hi, n))
+        axes.append(design_axis(key, *study.box[key], n))
     mesh = np.meshgrid(*axes, indexing="ij")
     return {k: m.ravel() for k, m in zip(DESIGN_VARIABLES, mesh)}
 
@@ -190,7 +185,7 @@ def relaxation_gains(study, params, value, *, fraction=0.1):
     for key in study.free_variables():
         lo, hi = study.box[key]
         x = params[key]
-        log = key == "fibre_diameter"
+        log = log_scaled(key)
         span = math.log(hi / lo) if log else hi - lo
         for side, bound in (("low", lo), ("high", hi)):
             dist = abs(math.log(x / bound)) if log else abs(x - bound)

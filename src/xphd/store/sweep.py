@@ -29,6 +29,7 @@ import h5netcdf
 import numpy as np
 
 from .. import __version__
+from ..catalogue.design import design_axis, log_scaled
 from ..filelock import (ExclusiveLock, create_file, is_xphd_file, record_written,
                         replaced_atomically)
 from ..interrupt import StopRequest
@@ -128,11 +129,9 @@ def sweep_axes(study):
             axes[key] = np.array(spec, dtype=float)
         elif spec == 1:
             axes[key] = np.array([low if low == high else 0.5 * (low + high)
-                                  if key != "fibre_diameter" else math.sqrt(low * high)])
-        elif key == "fibre_diameter":
-            axes[key] = np.geomspace(low, high, spec)
+                                  if not log_scaled(key) else math.sqrt(low * high)])
         else:
-            axes[key] = np.linspace(low, high, spec)
+            axes[key] = design_axis(key, low, high, spec)
     return axes
 
 
