@@ -262,6 +262,21 @@ class Study:
         if not self.objectives:  # built by hand with one objective: keep them in step
             object.__setattr__(self, "objectives", (self.objective,))
 
+    def record_header(self, content_hash=None, **before_created):
+        """The head of every record xphd writes (best.json, pareto.json,
+        recommendation.json, sensitivity.json): the study's name, file, content hash
+        (``content_hash`` for a record made from another study's content), the xphd
+        version, then ``before_created``'s keys, then the UTC time of creation."""
+        import datetime
+
+        from . import __version__
+
+        return {"study": self.name, "study_file": self.path,
+                "content_hash": self.content_hash if content_hash is None else content_hash,
+                "xphd_version": __version__, **before_created,
+                "created": datetime.datetime.now(datetime.timezone.utc).isoformat(
+                    timespec="seconds")}
+
     @functools.cached_property
     def content_hash(self):
         """SHA-256 of what defines the problem (scenario, box, limits, load cases,

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import datetime as _dt
 import math
 import multiprocessing
 import os
@@ -617,12 +616,7 @@ def design_record(study, params, result, *, source, trials):
     obj_unit = OBJECTIVES[study.objective][1]
     log_value = float(np.max(log_objective(study, result)))
     record = {
-        "study": study.name,
-        "study_file": study.path,
-        "content_hash": study.content_hash,
-        "xphd_version": __version__,
-        "optuna_study": optuna_study_name(study),
-        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        **study.record_header(optuna_study=optuna_study_name(study)),
         "source": source,
         "search_trials": trials,
         "objective": {"name": study.objective, "value": _jsonable(math.exp(log_value))

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-import datetime as _dt
 import heapq
 import math
 import time
@@ -680,12 +679,7 @@ def front_record(study, front, search=None):
     knee = knee_index(values)
     lightest = lightest_index(front.points) if study.constraints else None
     record = {
-        "study": study.name,
-        "study_file": study.path,
-        "content_hash": study.content_hash,
-        "xphd_version": __version__,
-        "optuna_study": pareto_study_name(study),
-        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        **study.record_header(optuna_study=pareto_study_name(study)),
         "objectives": [{"name": n, "unit": OBJECTIVES[n][1], "worst_load_case": True}
                        for n in names],
         "units": {**{k: DESIGN_UNITS_OUT[k] for k in DESIGN_VARIABLES},

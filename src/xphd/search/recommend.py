@@ -3,7 +3,6 @@
 Reuses the study's stored optimisation (running it when there is none) and
 writes recommendation.md, recommendation.json and PNG figures.
 """
-import datetime as _dt
 import json
 import math
 from typing import NamedTuple
@@ -13,7 +12,6 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import minimize
 
-from .. import __version__
 from ..catalogue import hic_name
 from ..catalogue.design import design_axis, log_scaled
 from ..domain import BOTTOM_OUT_PERCENT, MODEL_DOMAIN
@@ -452,11 +450,7 @@ def recommend(study, out_dir, *, progress=True, storage_url=None, new=False, sav
             warnings.insert(0, f"load case {case['name']!r} fails: {', '.join(failed)}")
 
     rec = {
-        "study": study.name,
-        "study_file": study.path,
-        "content_hash": full_study.content_hash,
-        "xphd_version": __version__,
-        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        **study.record_header(content_hash=full_study.content_hash),
         "load_case_inputs": load_case_inputs(full_study),
         "design": record["design"],
         "outputs": record["outputs"],

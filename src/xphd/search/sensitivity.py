@@ -13,7 +13,6 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-import datetime as _dt
 import json
 import math
 import time
@@ -308,9 +307,7 @@ def run_sensitivity(study: Study, design: Mapping[str, float], *, method: str = 
         peak = np.exp(np.max(result.log_peak_force, axis=-1))
         peak_per_case = np.exp(result.log_peak_force)
     record = {
-        "study": study.name, "study_file": study.path, "content_hash": study.content_hash,
-        "xphd_version": __version__,
-        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        **study.record_header(),
         "design": {k: {"value": v, "unit": "1" if k == "sigma0" else "m"}
                    for k, v in design.items()},
         "method": method, "samples": n, "model_runs": int(len(x) * len(cases)),
