@@ -1,6 +1,7 @@
 """Golden snapshots of xphd's command line: take one before a change, one after, compare.
 
-Usage (from the checkout whose code is to be snapshotted)::
+Usage (the package snapshotted is the one on PYTHONPATH; the studies are this checkout's
+studies/, or --studies DIR; run from any folder)::
 
     PYTHONPATH=src python benchmarks/golden.py snapshot --out /work/golden/before
     PYTHONPATH=/work/main/src python benchmarks/golden.py snapshot --out /work/golden/after
@@ -21,11 +22,20 @@ text files normalised, PNGs as their pixel size, netCDF/HDF5 files as a summary 
 variables (dims, attrs, values to 12 significant digits). ``DIR/index.txt`` lists every
 case with its exit status and first stderr line, ``DIR/matrix.md`` the refusal matrix.
 
-Normalised away (volatile, never results): ISO timestamps, elapsed seconds ("4.97 s"),
-the temporary folder (``<TMP>``), xphd's version, the host name, UUIDs and thread ids of
-optuna's journal, the first-run compile notice (it depends on Numba's cache), timing
-fields of JSON files (keys ending in "seconds", and ``_TIMING_KEYS``) and the sha256 values of xphd's
-manifest (raw bytes: PNGs, timestamps). Numbers of results are never touched.
+Normalised away (volatile, never results): ISO timestamps, elapsed seconds ("4.97 s")
+and rates ("374 points/s"), the temporary folder (``<TMP>``), xphd's version, the host
+name, UUIDs and thread ids of optuna's journal and artifacts, the first-run compile
+notice (it depends on Numba's cache; an unrecorded warm-up run loads the kernels first),
+JSON timing fields (keys ending in "seconds", ``_TIMING_KEYS``) and the sha256 values of
+xphd's manifest (they hash raw bytes: PNGs, timestamps). Numbers of results are never
+touched. numpy's and Python's global generators are seeded before every case: SALib's
+``sobol.analyze`` reads ``seed=0`` as no seed and bootstraps from numpy's global
+generator, so ``recommend`` (seed 0) and ``sensitivity --seed 0`` print other confidence
+intervals at every run otherwise.
+
+To snapshot another checkout without writing into it, point PYTHONPATH at its src and
+keep its caches out: ``PYTHONDONTWRITEBYTECODE=1 NUMBA_CACHE_DIR=$(mktemp -d)``.
+One snapshot: about 260 s (200 s CPU) on the 2-core machine, 211 cases, 14 MB.
 
 ``compare A B`` prints a unified diff of every differing file and lists the cases only in
 one of them; exit status 0 when identical, 1 when not.
