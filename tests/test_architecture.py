@@ -1,4 +1,4 @@
-"""The house rules of the layout (README, "Layout"), checked on the source.
+"""The house rules of the layout (docs/internals.md, "Layout"), checked on the source.
 
 Data flows one way: base -> study -> solver -> design -> search -> store -> report ->
 workflow -> cli.  A module imports only from its own room or rooms upstream (lazy imports

@@ -662,7 +662,7 @@ def _add_fit(sub, parents):
     p.add_argument("--measurements", metavar="CSV",
                    help="several drop tests of the layer: a CSV with columns 'name [unit]' "
                         "(design, mass, velocity or drop_height, final_thickness, peak_force, "
-                        "*_uncertainty); see the README")
+                        "*_uncertainty); see docs/guide.md, xphd fit")
     p.add_argument("--confidence", metavar="P",
                    help="confidence level of the intervals, e.g. 0.95 or \"95 %%\" "
                         "(default 0.683: chi^2 - chi^2_min <= 1)")

@@ -13,7 +13,7 @@ __all__ = ["study_template"]
 _HEAD = '''# xphd study file written by `xphd init` (xphd {version}, {date}): a starting point.
 # Every number is a placeholder with its source or "assumed": replace each with your own
 # and say where it comes from. Plain numbers are SI (an acceleration limit in g0); unit
-# strings work too ("264 g", "1 mPa*s"). The README's "Study files" lists every key.
+# strings work too ("264 g", "1 mPa*s"). docs/study-files.md lists every key.
 name = "{name}"
 '''
 

@@ -292,8 +292,8 @@ def governing_histogram(study, check, bins=60):
 
 
 def record_of(study, check, notes, targets, params):
-    """best.json's ``"pass_probability"`` object (README, "Designing for a probability of
-    passing")."""
+    """best.json's ``"pass_probability"`` object (docs/guide.md, "Designing for a
+    probability of passing")."""
     return {
         "target": study.min_pass_probability,
         "value": check.probability,
