@@ -21,11 +21,11 @@ def _cases(n, seed):
 def kernel_solve(s, a, m):
     """The kernels without solve_impact's domain check, for points outside the domain."""
     from xphd import ImpactSolution
-    from xphd.solver import _kernels
+    from xphd.solver import _fast
 
     s, a, m = (np.ascontiguousarray(x, dtype=float) for x in np.broadcast_arrays(s, a, m))
     outs = [np.empty(s.size) for _ in range(5)]
-    _kernels.solve_many(s.ravel(), a.ravel(), m.ravel(), _kernels.guess_table(), *outs)
+    _fast.solve_many(s.ravel(), a.ravel(), m.ravel(), _fast.guess_table(), *outs)
     return ImpactSolution(*(o.reshape(s.shape) for o in outs))
 
 

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from xphd.solver import _kernels
+from xphd.solver import _fast
 from xphd.solver.impact import solve_impact
 
 STANDARD_GRAVITY = 9.80665
@@ -30,7 +30,7 @@ class _Pulse:
     c: float
 
     def v(self, tau):
-        return 1.0 + self.c * _kernels.f_at_t(tau, self.s, self.a)
+        return 1.0 + self.c * _fast.f_at_t(tau, self.s, self.a)
 
     def integrand(self, tau):  # d time / d(-tau) [s]
         return (self.h0 / self.w0) * math.exp(tau) / self.v(tau)

@@ -194,15 +194,15 @@ def test_no_private_names_across_modules(imports):
 
 def test_the_rules_see_what_they_check():
     """The checker itself, on snippets: each rule break is caught."""
-    known = {"solver", "solver._kernels", "solver.impact", "design", "cli", "errors"}
+    known = {"solver", "solver._fast", "solver.impact", "design", "cli", "errors"}
 
     def seen(source, name="design", is_package=False):
         visitor = _Imports(name, is_package, known)
         visitor.visit(ast.parse(source))
         return visitor
 
-    assert seen("from .solver import _kernels").private  # a private module, other room
-    assert not seen("from . import _kernels", "solver.impact").private  # its own room
+    assert seen("from .solver import _fast").private  # a private module, other room
+    assert not seen("from . import _fast", "solver.impact").private  # its own room
     assert seen("from .solver.impact import _check").private  # a private name
     assert seen("from .solver import impact\nimpact._check(1)").private
     assert seen("import importlib\nimportlib.import_module('xphd.cli')").private

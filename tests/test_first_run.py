@@ -43,9 +43,9 @@ def test_make_demo_on_a_fresh_cache_compiles_once_and_says_so_once(tmp_path):
     names = {p.name.split("-")[0] for p in compiled}
     # what the run and the recommendation call, and nothing they do not (the HIC over
     # arrays of designs: only for a study that limits or minimises it)
-    assert {"_kernels.solve_many", "_kernels.hic_one", "_kernels.f_at_t",
-            "_kernels.stroke_maximum_many"} <= names, names
-    assert "_kernels.hic_many" not in names, names
+    assert {"fastpath.solve_many", "hic.hic_one", "sphere.f_at_t",
+            "stroke.stroke_maximum_many"} <= names, names
+    assert "hic.hic_many" not in names, names
     assert not [n for n in names if n.startswith("_reference.")], names
     # the recommendation finds every kernel it needs in the cache: no notice, no new file
     assert _xphd("recommend", str(DROP), "--out", str(out), cache=cache) == []
@@ -80,7 +80,7 @@ def test_the_notice_comes_with_a_compilation_and_only_then():
 
 def test_the_argument_check_compiles_one_specialisation():
     """Writable, read-only and broadcast arrays reach the check as one type."""
-    from xphd.solver import _kernels
+    from xphd.solver import _fast
     from xphd.solver.validate import check_range
 
     readonly = np.full(3, 0.5)
@@ -88,7 +88,7 @@ def test_the_argument_check_compiles_one_specialisation():
     for value in (0.5, np.full(3, 0.5), readonly, np.broadcast_to(0.5, (4,)),
                   np.full((2, 2), 0.5)[:, 0]):
         check_range("x", value, 0.0, 1.0)
-    assert len(_kernels.count_outside.signatures) == 1, _kernels.count_outside.signatures
+    assert len(_fast.count_outside.signatures) == 1, _fast.count_outside.signatures
 
 
 def _processes_using(cache):

@@ -8,7 +8,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import xphd
-from xphd.solver import _kernels
+from xphd.solver import _fast
 from xphd.errors import DomainError
 from xphd.solver.impact import head_injury_of_impact, solve_impact
 
@@ -41,7 +41,7 @@ def _log_force(t, s, a, c):
     """ln(F_bar_S / C) at t = ln(H - s) (eq. 18, the constant C left out)."""
     u = math.exp(t)
     e, h = (1.0 - s) - u, s + u
-    v = 1.0 + c * _kernels.f_at_t(t, s, a)
+    v = 1.0 + c * _fast.f_at_t(t, s, a)
     return 2.0 * math.log(e * (1.0 + a * e / h)) - t + math.log(v) if v > 0 else -math.inf
 
 
@@ -348,7 +348,7 @@ def test_window_start_is_the_time_from_contact():
     v1 = float(ode.sol(want_t1)[1])
 
     def v_at(tau):
-        return 1 + c * _kernels.f_at_t(log_one_s - tau, s, a)
+        return 1 + c * _fast.f_at_t(log_one_s - tau, s, a)
 
     from scipy.optimize import brentq
     tau1 = brentq(lambda x: v_at(x) - v1, 0.0, log_one_s - t_mf - 1e-9, xtol=1e-15)

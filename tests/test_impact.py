@@ -10,7 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import xphd
-from xphd.solver import _kernels
+from xphd.solver import _fast
+from xphd.solver._fast import fastpath, solver
 from conftest import _cases, kernel_solve
 from mp_reference import reference
 
@@ -112,11 +113,11 @@ def test_hard_cases(cases):
 
 
 def _fast_path_taken(s, a, m, table):
-    return _kernels._solve_fast(s, a, m, table)[0]
+    return fastpath._solve_fast(s, a, m, table)[0]
 
 
 def _iterative(s, a, m):
-    h_mf, t_mf, h_p, _, force, log_force, _, _ = _kernels._solve_iterative(s, a, m)
+    h_mf, t_mf, h_p, _, force, log_force, _, _ = solver.solve_iterative(s, a, m)
     return h_mf, t_mf, h_p, force, log_force
 
 
@@ -124,7 +125,7 @@ def test_fast_path_agrees_with_the_iterations():
     # the tabulated guesses and the certified fifth-order steps against the
     # bracketed iterations from free guesses (both ~1e-15 from mpmath)
     cases = _cases(20000, 11)
-    table = _kernels.guess_table()
+    table = _fast.guess_table()
     taken = np.mean([_fast_path_taken(*case, table) for case in cases])
     assert taken > 0.99  # the table covers the model's domain
     s, a, m = (np.array(x) for x in zip(*cases))
@@ -149,7 +150,7 @@ DEEP_BEYOND_TABLE = [(0.5, 3.0, 1e12), (0.05, 0.0, 1e9)]
 
 def test_outside_the_guess_table():
     # most of these lie outside the verified domain too: the kernels, not the wrapper
-    table = _kernels.guess_table()
+    table = _fast.guess_table()
     cases = OUTSIDE_TABLE + DEEP_BEYOND_TABLE
     s, a, m = (np.array(x, dtype=float) for x in zip(*cases))
     sol = kernel_solve(s, a, m)
@@ -175,7 +176,7 @@ def _grid_log_force_max(s, a, m, t_mf, samples):
                 t = t_mf[i] + (top - t_mf[i]) * j / samples
             else:
                 t = math.log(one_s - (one_s - math.exp(t_mf[i])) * j / samples)
-            v = 1.0 + c * _kernels.f_at_t(t, s[i], a[i])
+            v = 1.0 + c * _fast.f_at_t(t, s[i], a[i])
             if v > 0.0:
                 h = s[i] + math.exp(t)
                 q = (1.0 - h) * (1.0 + a[i] * (1.0 - h) / h)
@@ -326,4 +327,4 @@ def test_broadcast_and_read_only_inputs_are_quiet():
         one = xphd.solve_impact(np.array([0.1]), 0.5, 0.1)  # a broadcast view of length 1
     assert sol.h_final[0] == one.h_final[0] == xphd.solve_impact(0.1, 0.5, 0.1).h_final
     # one compiled variant of the kernel serves all of them (no read-only twin)
-    assert len(_kernels.solve_many.signatures) == 1
+    assert len(_fast.solve_many.signatures) == 1

@@ -9,7 +9,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import xphd
-from xphd.solver import _kernels
+from xphd.solver import _fast
+from xphd.solver._fast import floats, layer
 from conftest import _cases, kernel_solve
 
 mp.mp.dps = 40
@@ -26,7 +27,7 @@ def test_exp_arith_within_two_and_a_half_ulps():
     rng = np.random.default_rng(1)
     xs = np.concatenate([rng.uniform(-708, 709, 3000), rng.uniform(-1, 1, 1000),
                          [0.0, -708.0, 709.0, 1e-300, -1e-17]])
-    worst = max(_ulps(_kernels._exp_arith(x), mp.exp(mp.mpf(x))) for x in xs)
+    worst = max(_ulps(floats.exp_arith(x), mp.exp(mp.mpf(x))) for x in xs)
     assert worst <= 2.5, worst
 
 
@@ -38,7 +39,7 @@ def test_log_arith_within_two_and_a_half_ulps():
     worst = 0.0
     for x in xs:
         want = mp.log(mp.mpf(x))
-        got = _kernels._log_arith(x)
+        got = floats.log_arith(x)
         if want == 0:
             assert got == 0.0
             continue
@@ -50,14 +51,14 @@ def test_log1p_arith_of_minus_sigma0():
     # ln(1 - sigma0) enters ln gap = ln(1 - sigma0) - tau
     s = np.concatenate([np.exp(np.random.default_rng(3).uniform(np.log(1e-6), np.log(0.999), 3000)),
                         [0.5, 0.005, 0.95, 1e-17]])
-    worst = max(_ulps(_kernels._log1p_arith(-x), mp.log1p(-mp.mpf(x))) for x in s)
+    worst = max(_ulps(floats.log1p_arith(-x), mp.log1p(-mp.mpf(x))) for x in s)
     assert worst <= 2.5, worst
 
 
 @settings(max_examples=300, deadline=None)
 @given(st.floats(0.0, 2e-3))
 def test_log1p_series_for_the_deep_gap(y):
-    got = _kernels._log1p_nonnegative(y)
+    got = floats.log1p_nonnegative(y)
     want = mp.log1p(mp.mpf(y))
     assert abs(got - want) <= 2.3e-16 * abs(want)
 
@@ -67,7 +68,7 @@ def test_log1p_series_for_the_deep_gap(y):
 def test_moved_tau_state_series(d, u0, s):
     # the state at tau0 + d: u = u0 exp(-d), by the series for |d| < 1e-2
     e0 = 0.5
-    u, e, _ = _kernels._moved_tau_state(u0, e0, d, s)
+    u, e, _ = layer.moved_tau_state(u0, e0, d, s)
     want = mp.mpf(u0) * mp.exp(-mp.mpf(d))
     assert abs(u - want) <= 4.5e-16 * want
     assert abs(e - (e0 + (mp.mpf(u0) - want))) <= 4.5e-16 * e0
@@ -82,7 +83,7 @@ def test_moved_tau_state_series(d, u0, s):
 ])
 def test_count_outside(low, high, low_open, high_open, values, bad):
     x = np.array(values)
-    assert _kernels.count_outside(x, low, high, low_open, high_open) == bad
+    assert _fast.count_outside(x, low, high, low_open, high_open) == bad
 
 
 def test_chunked_array_path_is_the_one_point_path():
@@ -92,9 +93,9 @@ def test_chunked_array_path_is_the_one_point_path():
     cases = _cases(3000, 5) + [(0.003, 2.0, 1e-3), (0.985, 1.0, 10.0), (0.5, 3.0, 1e12)]
     s, a, m = (np.array(x) for x in zip(*cases))
     sol = kernel_solve(s, a, m)  # three cases lie outside the verified domain
-    table = _kernels.guess_table()
+    table = _fast.guess_table()
     for i, case in enumerate(cases):
-        one = _kernels.solve_one(*case, table)
+        one = _fast.solve_one(*case, table)
         got = (sol.h_final[i], sol.log_gap_final[i], sol.h_peak[i], sol.force_peak[i],
                sol.log_force_peak[i])
         assert one == got, (case, one, got)

@@ -131,14 +131,14 @@ def test_bad_input(call, word):
 
 def _takes_t_quadrature(t, s, a):
     """Whether f at t = ln(H - s) comes from the quadrature in t (the closed form cancels)."""
-    from xphd.solver import _kernels
+    from xphd.solver._fast import layer, sphere
 
-    k = _kernels._constants(s, a)
-    t, u, e, h = _kernels._from_t(t, s)
-    if e <= _kernels._QUADRATURE_LIMIT * (1.0 - s):
+    k = sphere.constants(s, a)
+    t, u, e, h = layer.from_t(t, s)
+    if e <= layer.QUADRATURE_LIMIT * (1.0 - s):
         return False
-    value, size = _kernels._f_closed_terms(t, u, e, h, k)
-    return size > _kernels._CANCELLATION_LIMIT * abs(value)
+    value, size = sphere.f_closed_terms(t, u, e, h, k)
+    return size > sphere._CANCELLATION_LIMIT * abs(value)
 
 
 def test_f_alpha_where_the_closed_form_cancels():
@@ -166,10 +166,10 @@ def test_f_alpha_where_the_closed_form_cancels():
 def test_quadrature_in_t_deep_down(s, a):
     # the quadrature's deep tail (beyond tau = 45 the integrand is q(s)^2) and its
     # many panels, against the pole-split closed form, exact there (no cancellation)
-    from xphd.solver import _kernels
+    from xphd.solver._fast import quadrature, sphere
 
     for tau in (30.0, 44.0, 46.0, 60.0, 599.0, 800.0):
         t = math.log1p(-s) - tau
-        got = _kernels._f_quadrature_t(tau, math.exp(t), s, a)
-        want = _kernels.f_at_t(t, s, a)
+        got = quadrature.f_quadrature_t(tau, math.exp(t), s, a)
+        want = sphere.f_at_t(t, s, a)
         assert abs(got - want) <= 3e-15 * abs(want), (tau, got, want)

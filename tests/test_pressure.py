@@ -10,7 +10,7 @@ import pytest
 from scipy.optimize import minimize_scalar
 
 import xphd
-from xphd.solver import _kernels
+from xphd.solver import _fast
 from xphd.solver.impact import log_max_centre_pressure_bar, solve_impact
 from xphd.solver.model import f_alpha
 
@@ -67,7 +67,7 @@ def _profile(s, a, m):
     def at(y):
         t = t_mf + math.exp(y)
         u = math.exp(t)
-        return _log_centre_at((1 - s) - u, t, s, a, c, 1 + c * _kernels.f_at_t(t, s, a))
+        return _log_centre_at((1 - s) - u, t, s, a, c, 1 + c * _fast.f_at_t(t, s, a))
     return at, math.log(math.log1p(-s) - t_mf)
 
 

@@ -1,7 +1,7 @@
 """A plain reference solver of the impact with Darcy-Forchheimer drag (docs/forchheimer.md).
 
 numpy and scipy only (no Numba, no closed form of the lift, nothing shared with the
-kernels of ``_forchheimer`` but the permeability laws' names): it is what the fast path
+kernels of ``_fast.forchheimer`` but the permeability laws' names): it is what the fast path
 is checked against, and it is checked itself against a time-domain integration of the
 pressure field (tests/test_forchheimer.py).
 

@@ -12,7 +12,7 @@ import numpy as np
 from numba.core import event as numba_event
 from numpy.typing import ArrayLike
 
-from . import _kernels
+from . import _fast as _kernels
 from .validate import check_range, check_scalar, flat_broadcast, is_scalar
 from ..domain import MODEL_DOMAIN, check_domain
 from ..errors import DomainError, InputError
@@ -255,7 +255,7 @@ def forchheimer_impact(sigma0: ArrayLike, alpha_bar: ArrayLike, mass_bar: ArrayL
 def _forchheimer_kernels(law, flat, stroke_maxima):
     """The seven outputs of :func:`forchheimer_impact` by the Numba kernels; DomainError
     where they cannot follow the velocity (E past the double range: NaN)."""
-    from . import _forchheimer
+    from ._fast import forchheimer as _forchheimer
 
     sol, maxima = _forchheimer.solve_arrays(law, *flat, stroke_maxima=stroke_maxima)
     centre, flux = maxima.log_centre_pressure, maxima.log_edge_flux

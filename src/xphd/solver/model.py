@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import _kernels
+from . import _fast
 from .validate import check_range, flat_broadcast
 
 __all__ = [
@@ -140,7 +140,7 @@ def f_alpha(h_m: ArrayLike, sigma0: ArrayLike, alpha_bar: ArrayLike) -> np.ndarr
 
     f = int_1^H_m rho_bar(s)^2 (1 - s)^2 / (s - sigma0) ds, negative for H_m < 1.
     Evaluated without the cancellation of the printed closed form (near H_m = 1
-    and for alpha_bar >> sigma0 it loses all digits): see ``xphd.solver._kernels``.
+    and for alpha_bar >> sigma0 it loses all digits): see ``xphd.solver._fast``.
 
     Parameters
     ----------
@@ -158,7 +158,7 @@ def f_alpha(h_m: ArrayLike, sigma0: ArrayLike, alpha_bar: ArrayLike) -> np.ndarr
     a = _alpha_bar(alpha_bar)
     shape, (hb, sb, ab) = flat_broadcast(h, s, a)
     out = np.empty(shape)
-    _kernels.f_many(hb, sb, ab, out.reshape(-1))
+    _fast.f_many(hb, sb, ab, out.reshape(-1))
     return out
 
 

@@ -28,13 +28,13 @@ def check_range(name, value, low=None, high=None, *, low_open=True, high_open=Tr
     # one fused pass (Numba) instead of numpy's six: it was ~8 % of solve_impact
     lo = -math.inf if low is None else float(low)
     hi = math.inf if high is None else float(high)
-    from . import _kernels  # imported here: the CLI validates without loading Numba
+    from . import _fast  # imported here: the CLI validates without loading Numba
 
     flat = np.ravel(arr).view()
     # always a read-only view: Numba compiles one specialisation per writability, and
     # callers pass both (broadcasts, stored arrays), so that the check compiles once
     flat.flags.writeable = False
-    if _kernels.count_outside(flat, lo, hi, low_open, high_open):
+    if _fast.count_outside(flat, lo, hi, low_open, high_open):
         bad = ~((arr > lo if low_open else arr >= lo) & (arr < hi if high_open else arr <= hi)
                 & np.isfinite(arr))
         first = float(arr[bad].flat[0]) if arr.ndim else float(arr)

@@ -36,15 +36,12 @@ import math
 from collections import namedtuple
 
 import numpy as np
-from . import _environment  # noqa: F401  (before Numba: its settings checked)
-from numba import njit
+from ._jit import forchheimer_kernel
 
-from ._reference import (flat_z, layer_factor, lift_scale, pole_order, regular_part,
-                         stroke_grid, KOZENY_CARMAN)
+from .._reference import (flat_z, layer_factor, lift_scale, pole_order, regular_part,
+                          stroke_grid, KOZENY_CARMAN)
 
 __all__ = ["solve_arrays", "inertial_lift", "Solution", "StrokeMaxima"]
-
-_kernel = njit(cache=True, error_model="numpy")
 
 # --- Legendre tools on [-1, 1] --------------------------------------------------------
 
@@ -83,7 +80,7 @@ _GOLDEN_ITER = 200
 _Z_TOL = 1e-9
 
 
-@_kernel
+@forchheimer_kernel
 def _series(c, t):
     """sum_j c_j P_j(t) (Clenshaw's recurrence for Legendre polynomials)."""
     b1 = 0.0
@@ -95,7 +92,7 @@ def _series(c, t):
     return c[0] + t * b1 - 0.5 * b2
 
 
-@_kernel
+@forchheimer_kernel
 def _antiderivative(c, t):
     """int_{-1}^t sum_j c_j P_j, by the three-term recurrence."""
     p_prev = 1.0  # P_0
@@ -111,7 +108,7 @@ def _antiderivative(c, t):
 
 # --- the inner quadrature: Q and the centre pressure's inertial part -------------------
 
-@_kernel
+@forchheimer_kernel
 def _q(law, h, gap, s0):
     """q(H) = 1 / (H^2 sqrt(Phi(sigma0 / H))), ``gap`` = H - sigma0 passed apart [-]."""
     if law == KOZENY_CARMAN:
@@ -120,7 +117,7 @@ def _q(law, h, gap, s0):
     return s ** 0.75 * math.sqrt(1.0 + 56.0 * s * s * s) / (h * h)
 
 
-@_kernel
+@forchheimer_kernel
 def inertial_lift(law, s0, a, h, u, e):
     """Q(H_m) = 2 pi int_0^X x^4 q dx and P(H_m) = int_0^X x^2 q dx at H_m = ``h``
     (gap ``u``, stroke ``e``) [-]: the inertial lift and centre pressure per Fo v^2.
@@ -167,13 +164,13 @@ _SPARE_PANELS = 400
 _IN_Y, _TOP, _BOTTOM, _Z_BOTTOM = 0, 1, 2, 3
 
 
-@_kernel
+@forchheimer_kernel
 def _z_end(s0):
     """z_end, the integer at or below z_flat where the panels stop [-]."""
     return float(flat_z(s0))
 
 
-@_kernel
+@forchheimer_kernel
 def _panel_point(geo, k, t):
     """z and |dz/dt| at t in [-1, 1] of panel k (t = -1 its top) [-]."""
     top = geo[k, _TOP]
@@ -184,7 +181,7 @@ def _panel_point(geo, k, t):
     return x, -0.5 * width
 
 
-@_kernel
+@forchheimer_kernel
 def _locate(z, geo, filled):
     """(panel, t) of a z in [z_bottom of the last filled panel, 0]: the first panel whose
     bottom is at or below z (bisection over the filled panels, ordered top down)."""
@@ -200,14 +197,14 @@ def _locate(z, geo, filled):
     return lo, min(1.0, max(-1.0, 2.0 * (x - top) / (geo[lo, _BOTTOM] - top) - 1.0))
 
 
-@_kernel
+@forchheimer_kernel
 def _state(z, s0):
     one_s = 1.0 - s0
     u = one_s * math.exp(z)
     return u, -one_s * math.expm1(z), s0 + u
 
 
-@_kernel
+@forchheimer_kernel
 def _darcy_flux(law, z, s0, a):
     """F_bar u (the Darcy lift times dH/dz) and ln F_bar at z [-]."""
     u, e, h = _state(z, s0)
@@ -218,7 +215,7 @@ def _darcy_flux(law, z, s0, a):
     return lift * r * (u if n == 0 else 1.0), math.log(lift) + math.log(r) - n * log_u
 
 
-@_kernel
+@forchheimer_kernel
 def _g_integrand(law, geo, k, t, s0, a, mbar, rate, coef_i, top_i):
     """dG/dt in panel k: F_bar u E |dz/dt| / M_bar, E from the series of I [-]."""
     z, jac = _panel_point(geo, k, t)
@@ -226,7 +223,7 @@ def _g_integrand(law, geo, k, t, s0, a, mbar, rate, coef_i, top_i):
     return flux * math.exp(rate * (top_i[k] + _antiderivative(coef_i[k], t))) * jac / mbar
 
 
-@_kernel
+@forchheimer_kernel
 def _g_at(law, geo, k, t, s0, a, mbar, rate, coef_i, top_i, top_g):
     """G at t of panel k: G at its top plus 10-node Gauss-Legendre over [-1, t] [-]."""
     half = 0.5 * (t + 1.0)
@@ -237,14 +234,14 @@ def _g_at(law, geo, k, t, s0, a, mbar, rate, coef_i, top_i, top_g):
     return top_g[k] + half * total
 
 
-@_kernel
+@forchheimer_kernel
 def _converged(c, scale, tol):
     """Whether a Legendre series times ``scale`` has converged to ``tol`` (its last two
     terms, absolute)."""
     return scale * max(abs(c[c.size - 1]), abs(c[c.size - 2])) <= tol
 
 
-@_kernel
+@forchheimer_kernel
 def _build(law, s0, a, mbar, fo, geo, coef_i, coef_q, top_i, top_g):
     """Fill the panels' series from the top down to the root; the root z_mf (-inf for a
     layer crushed with speed left, no pole) and the number of panels filled.
@@ -317,14 +314,14 @@ def _build(law, s0, a, mbar, fo, geo, coef_i, coef_q, top_i, top_g):
     return (math.log(below) if below > 0.0 else -math.inf), k
 
 
-@_kernel
+@forchheimer_kernel
 def _tail_slope(law, s0, a, mbar, rate, top_i, filled):
     """-dG/dz (pole) or -dG/du (no pole) below z_end: L R(sigma0) E_end / M_bar [-]."""
     r_pole, _ = regular_part(law, s0, 1.0 - s0, s0, a)
     return lift_scale(law, s0) * r_pole * math.exp(rate * top_i[filled]) / mbar
 
 
-@_kernel
+@forchheimer_kernel
 def _root_in_panel(law, geo, k, s0, a, mbar, rate, coef_i, top_i, top_g):
     """z where G = 1 in panel k (G increasing in t): Newton's method on G(t) - 1 with
     its exact derivative, kept inside a bisected bracket."""
@@ -347,7 +344,7 @@ def _root_in_panel(law, geo, k, s0, a, mbar, rate, coef_i, top_i, top_g):
     return _panel_point(geo, k, t)[0]
 
 
-@_kernel
+@forchheimer_kernel
 def _velocity_q_any(law, z, s0, a, mbar, fo, coef_i, coef_q, top_i, top_g, filled, geo):
     """v = (1 - G) / E and Q (from its series) at any z of the stroke, the tail below
     z_end included (the panels reach z_end when the root lies below it) [-]."""
@@ -365,7 +362,7 @@ def _velocity_q_any(law, z, s0, a, mbar, fo, coef_i, coef_q, top_i, top_g, fille
             _series(coef_q[filled - 1], 1.0))
 
 
-@_kernel
+@forchheimer_kernel
 def _log_force(law, z, s0, a, mbar, fo, coef_i, coef_q, top_i, top_g, filled, geo,
                exact):
     """ln F_bar_S = ln v + ln(F_bar + Fo Q v); -inf where v <= 0 [-].  ``exact``: Q
@@ -389,7 +386,7 @@ EDGE_FLUX = 2
 PEAK_FORCE_SCAN = 3
 
 
-@_kernel
+@forchheimer_kernel
 def _log_quantity(kind, law, z, s0, a, mbar, fo, coef_i, coef_q, top_i, top_g,
                   filled, geo):
     """ln of a quantity along the stroke: the force F_bar_S, the centre pressure
@@ -419,7 +416,7 @@ def _log_quantity(kind, law, z, s0, a, mbar, fo, coef_i, coef_q, top_i, top_g,
     return math.log(v) + log_darcy + math.log1p(fo * v * centre * math.exp(-log_darcy))
 
 
-@_kernel
+@forchheimer_kernel
 def _maximum(kind, law, s0, a, mbar, fo, coef_i, coef_q, top_i, top_g, filled,
              geo, z_mf):
     """(z, ln value) of the largest quantity over (z_mf, 0): the reference's grid, then
@@ -466,7 +463,7 @@ Solution = namedtuple("Solution", ["h_final", "log_gap_final", "h_peak", "force_
                                    "log_force_peak"])
 
 
-@_kernel
+@forchheimer_kernel
 def _tables(s0):
     """The panel table and the panels' series, with room for the splits."""
     capacity = _Y_PANELS + int(-_z_end(s0)) - 1 + _SPARE_PANELS
@@ -474,7 +471,7 @@ def _tables(s0):
             np.empty(capacity + 1), np.empty(capacity + 1))
 
 
-@njit(cache=True, error_model="numpy")
+@forchheimer_kernel
 def _solve_many(law, s0, a, mbar, fo, maxima, h_final, log_gap, h_peak, force, log_force,
                 log_centre, log_flux):
     """The impact with Forchheimer drag per point, one thread, into the outputs; with

@@ -1,0 +1,129 @@
+"""The source-hash stamp of the kernels' package (solver/_fast/stamp.py): Numba's cache
+checks only a function's own file, so a change to any file of the package must clear
+the package's cached kernels, and an unchanged package must keep them."""
+import shutil
+import threading
+
+from xphd.solver import _fast  # noqa: F401  (its import checks the real stamp)
+from xphd.solver._fast import stamp
+
+CACHED = ["fastpath.solve_many-312.py311.nbi", "fastpath.solve_many-312.py311.1.nbc",
+          "layer.q_at-20.py311.nbi", "hic.hic_one-150.py311.nbi"]
+OTHERS = ["impact.solve-10.py311.nbi", "fastpath.cpython-311.pyc", "notes.txt"]
+
+
+def _copy_of_the_package(tmp_path):
+    """A copy of the package's sources (solver/_fast/*.py, solver/_reference.py) and an
+    empty cache folder beside them."""
+    folder = tmp_path / "solver" / "_fast"
+    folder.mkdir(parents=True)
+    for path in stamp.sources():
+        target = folder / path.name if path.parent == stamp.PACKAGE else \
+            folder.parent / path.name
+        shutil.copy(path, target)
+    cache = tmp_path / "cache"
+    cache.mkdir()
+    return folder, cache
+
+
+def _fill(cache):
+    for name in CACHED + OTHERS:
+        (cache / name).write_bytes(b"x")
+
+
+def _present(cache):
+    return sorted(p.name for p in cache.iterdir() if p.name != stamp.STAMP_NAME)
+
+
+def test_a_changed_kernel_file_clears_the_cache_and_rewrites_the_stamp(tmp_path):
+    folder, cache = _copy_of_the_package(tmp_path)
+    _fill(cache)
+    assert stamp.check(folder, dirs=[cache]) == len(CACHED)  # no stamp yet: stale
+    assert _present(cache) == sorted(OTHERS)
+    first = (cache / stamp.STAMP_NAME).read_text().strip()
+    assert first == stamp.source_hash(stamp.sources(folder))
+    # a helper changes in one file: every cached kernel of the package goes
+    _fill(cache)
+    with open(folder / "layer.py", "a", encoding="utf-8") as out:
+        out.write("\n# a changed helper\n")
+    assert stamp.check(folder, dirs=[cache]) == len(CACHED)
+    assert _present(cache) == sorted(OTHERS)
+    second = (cache / stamp.STAMP_NAME).read_text().strip()
+    assert second != first and second == stamp.source_hash(stamp.sources(folder))
+    # so does a change to the reference kernels that forchheimer.py calls
+    _fill(cache)
+    with open(folder.parent / "_reference.py", "a", encoding="utf-8") as out:
+        out.write("\n# a changed reference kernel\n")
+    assert stamp.check(folder, dirs=[cache]) == len(CACHED)
+    assert _present(cache) == sorted(OTHERS)
+
+
+def test_an_unchanged_package_keeps_its_cache(tmp_path):
+    folder, cache = _copy_of_the_package(tmp_path)
+    stamp.check(folder, dirs=[cache])
+    _fill(cache)
+    written = (cache / stamp.STAMP_NAME).stat().st_mtime_ns
+    for _ in range(3):
+        assert stamp.check(folder, dirs=[cache]) is None
+    assert _present(cache) == sorted(CACHED + OTHERS)
+    assert (cache / stamp.STAMP_NAME).stat().st_mtime_ns == written
+
+
+def test_the_hash_covers_numbas_version(tmp_path, monkeypatch):
+    folder, cache = _copy_of_the_package(tmp_path)
+    stamp.check(folder, dirs=[cache])
+    _fill(cache)
+    monkeypatch.setattr(stamp.numba, "__version__", "0.0.0-another")
+    assert stamp.check(folder, dirs=[cache]) == len(CACHED)
+    assert _present(cache) == sorted(OTHERS)
+
+
+def test_an_unreadable_stamp_counts_as_stale(tmp_path):
+    folder, cache = _copy_of_the_package(tmp_path)
+    (cache / stamp.STAMP_NAME).write_bytes(b"\xff\xfe not a stamp")
+    _fill(cache)
+    assert stamp.check(folder, dirs=[cache]) == len(CACHED)
+    assert (cache / stamp.STAMP_NAME).read_text().strip() == \
+        stamp.source_hash(stamp.sources(folder))
+
+
+def test_processes_starting_at_once_do_not_break_each_other(tmp_path):
+    """Checks racing on a changed package (threads here, processes in life): none
+    raises, the stale files are gone, one whole stamp is left and no temporary file."""
+    folder, cache = _copy_of_the_package(tmp_path)
+    _fill(cache)
+    errors = []
+    start = threading.Barrier(8)
+
+    def run():
+        try:
+            start.wait()
+            stamp.check(folder, dirs=[cache])
+        except Exception as error:  # noqa: BLE001  (collected, asserted below)
+            errors.append(error)
+
+    threads = [threading.Thread(target=run) for _ in range(8)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert errors == []
+    assert _present(cache) == sorted(OTHERS)
+    assert (cache / stamp.STAMP_NAME).read_text().strip() == \
+        stamp.source_hash(stamp.sources(folder))
+
+
+def test_a_cache_folder_that_cannot_be_written_is_skipped(tmp_path):
+    folder, _ = _copy_of_the_package(tmp_path)
+    blocked = tmp_path / "a-file"
+    blocked.write_text("not a folder")
+    assert stamp.check(folder, dirs=[blocked / "cache"]) is None
+
+
+def test_the_real_package_is_stamped_at_import():
+    """Importing the package left the stamp of its current sources in the folder where
+    Numba writes its cache (the first writable of its locations)."""
+    home = next(d for d in stamp.cache_dirs() if d.is_dir())
+    assert (home / stamp.STAMP_NAME).read_text().strip() == \
+        stamp.source_hash(stamp.sources())
+    assert stamp.check() is None
