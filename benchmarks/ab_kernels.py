@@ -233,7 +233,7 @@ def main(argv=None):
                                                         fo, stroke_maxima=True)
             return list(sol) + list(maxima)
 
-        best, outs = timed(sides, forchheimer, 1)
+        best, outs = timed(sides, forchheimer, max(1, args.repeat // 3))
         say_times(f"forchheimer {law}", best, nf, "us", 1e6)
         report.compare(f"forchheimer {law}", names, *outs)
 
