@@ -9,7 +9,8 @@ solve_one, solve_many), hic (hic_one, hic_many), stroke (maxima over the impact)
 forchheimer (the Darcy-Forchheimer kernels) and stamp (clears the package's Numba cache
 when any of its sources changes: checked here, before any kernel is loaded).
 """
-from . import stamp
+from .. import _environment  # noqa: F401  (before Numba: its settings checked)
+from . import stamp  # noqa: E402
 
 stamp.check()
 

@@ -19,6 +19,7 @@ import os
 import tempfile
 from pathlib import Path
 
+from .. import _environment  # noqa: F401  (before Numba: its settings checked)
 import numba
 from numba.core import caching, config
 
