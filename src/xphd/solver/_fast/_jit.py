@@ -23,7 +23,7 @@ helper = njit(cache=True, error_model="numpy", forceinline=True,
               no_cpython_wrapper=True, no_cfunc_wrapper=True)
 helper_py = njit(cache=True, error_model="numpy", forceinline=True)
 # A helper called at many sites that each inline much is kept out of line: inlined,
-# hic_one held 18 copies of _level_point, each with 4 of v_log_force (f and its
+# hic_one held 18 copies of hic._level_point, each with 4 of v_log_force (f and its
 # quadratures), 2.9 MB of machine code that took 9 s to compile (1.3 MB and 6 s out of
 # line: a call costs little against a root search of tens of evaluations of f; the HIC
 # A/B 1.06 on a busy machine, bitwise equal).
