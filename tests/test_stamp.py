@@ -127,3 +127,41 @@ def test_the_real_package_is_stamped_at_import():
     assert (home / stamp.STAMP_NAME).read_text().strip() == \
         stamp.source_hash(stamp.sources())
     assert stamp.check() is None
+
+
+_HELPER = "from numba import njit\n\n\n@njit(cache=True)\ndef helper(x):\n    return {} * x\n"
+_CALLER = ("from numba import njit\n\nfrom .a import helper\n\n\n@njit(cache=True)\n"
+           "def caller(x):\n    return helper(x) + 1.0\n")
+_INIT = ("import os\nfrom pathlib import Path\n\nfrom xphd.solver._fast import stamp\n\n"
+         "HERE = Path(__file__).parent\n"
+         "if os.environ.get('WITH_STAMP') == '1':\n"
+         "    stamp.check(HERE, files=sorted(HERE.glob('*.py')))\n"
+         "from . import b  # noqa: E402\n")
+
+
+def test_a_changed_helper_reaches_its_cached_caller_in_another_file(tmp_path):
+    """The job itself, with Numba: a cached caller in b.py inlines a helper of a.py; after
+    the helper changes, the stamp's check makes the next process compile the caller
+    again (Numba's own check looks at b.py only)."""
+    import os
+    import subprocess
+    import sys
+
+    package = tmp_path / "kernels_pkg"
+    package.mkdir()
+    (package / "__init__.py").write_text(_INIT)
+    (package / "a.py").write_text(_HELPER.format("2.0"))
+    (package / "b.py").write_text(_CALLER)
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), WITH_STAMP="1",
+               PYTHONPATH=os.pathsep.join([str(tmp_path)] + sys.path))
+
+    def caller_of_one():
+        done = subprocess.run([sys.executable, "-c",
+                               "import kernels_pkg; print(kernels_pkg.b.caller(1.0))"],
+                              env=env, capture_output=True, text=True, check=True)
+        return float(done.stdout)
+
+    assert caller_of_one() == 3.0
+    assert caller_of_one() == 3.0  # from the cache
+    (package / "a.py").write_text(_HELPER.format("5.0"))
+    assert caller_of_one() == 6.0
