@@ -13,8 +13,8 @@ float64 bit patterns; a NaN equals any NaN): the impact solution (solve_many, an
 solve_one on a subset), f_many, the HIC (hic_many), the maxima over the impact
 (stroke_maximum_many, both kinds) and the Darcy-Forchheimer kernels (both laws, C_F in
 (0, 1], Re0 log-uniform in 1e-6..10), on random points of the verified domain.  The
-timing is one thread, best of ``--repeat`` alternated runs.  Exit status 1 when any
-output differs.
+timing is one thread, best of ``--repeat`` alternated runs after an untimed one.  Exit
+status 1 when any output differs.
 
 Run: ``python benchmarks/ab_kernels.py [--rev c0c46ce] [--rev-b REV] [--points N]``:
 A is the kernels at ``--rev`` (default HEAD), B those of ``--rev-b`` or (default) the
@@ -121,14 +121,16 @@ class Report:
 
 
 def timed(sides, run, repeat):
-    """Best time of ``run(side)`` per side, alternated ``repeat`` times; the outputs."""
+    """Best time of ``run(side)`` per side, alternated ``repeat`` times after one untimed
+    round (which compiles or loads the kernels); the outputs."""
     best = [np.inf] * len(sides)
     outs = [None] * len(sides)
-    for _ in range(repeat):
+    for round_ in range(repeat + 1):
         for i, side in enumerate(sides):
             t0 = time.perf_counter()
             outs[i] = run(side)
-            best[i] = min(best[i], time.perf_counter() - t0)
+            if round_:
+                best[i] = min(best[i], time.perf_counter() - t0)
     return best, outs
 
 
