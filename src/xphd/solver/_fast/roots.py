@@ -66,7 +66,8 @@ def illinois(z, g, z_lo, g_lo, z_hi, g_hi, last):
 
 # Brent's minimisation (Brent 1973, "Algorithms for minimization without derivatives",
 # ch. 5, procedure localmin), one step at a time so that the caller evaluates the
-# function (a kernel call with many arguments) between steps.  The state is a record: the bracket [lo, hi], the best point x, the second and previous best w and v,
+# function (a kernel call with many arguments) between steps.  The state is a record:
+# the bracket [lo, hi], the best point x, the second and previous best w and v,
 # their values, and the last two steps d and e.
 
 

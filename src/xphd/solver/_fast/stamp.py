@@ -59,7 +59,8 @@ def cache_dirs(folder=PACKAGE):
     py_file = str(Path(folder) / "__init__.py")
     out = []
     if config.CACHE_DIR:
-        out.append(Path(config.CACHE_DIR) / caching._CacheLocator.get_suitable_cache_subpath(py_file))
+        subpath = caching._CacheLocator.get_suitable_cache_subpath(py_file)
+        out.append(Path(config.CACHE_DIR) / subpath)
     out.append(Path(folder) / "__pycache__")
     try:
         out.append(Path(caching.UserWideCacheLocator(_probe, py_file).get_cache_path()))
