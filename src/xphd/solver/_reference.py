@@ -1,6 +1,6 @@
 """A plain reference solver of the impact (eqs. 17, 18), generic over the permeability law.
 
-It knows nothing of the fast kernels (``_kernels``): no guess tables, no closed form of
+It knows nothing of the fast kernels (``_fast``): no guess tables, no closed form of
 f, no series, no bit-level arithmetic.  It is built on a small model interface, one
 branch per permeability law:
 
@@ -349,7 +349,7 @@ def _peak(law, s0, a, c, table, z_flat, z_mf):
 
 
 #: The model interface under public names, for the Forchheimer kernels
-#: (``xphd.solver._forchheimer``), which use the same laws.
+#: (``xphd.solver._fast.forchheimer``), which use the same laws.
 pole_order = _pole_order
 lift_scale = _lift_scale
 layer_factor = _layer_factor
