@@ -118,6 +118,7 @@ def _workers_under_load(url, tmp_path, target, pause):
     return trials, results
 
 
+@pytest.mark.slow  # a load test: about a minute of workers beside CPU burners (CI runs it)
 def test_workers_under_load_with_one_paused(postgres_url, tmp_path):
     # optuna's CREATE TABLE is not safe under concurrency (optuna issue 1092): without
     # xphd's advisory lock, 2 of 3 workers started at once exited with IntegrityError.

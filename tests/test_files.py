@@ -261,6 +261,7 @@ def _killed_at(step, folder, argv, prefix=""):
     return proc.returncode == 3
 
 
+@pytest.mark.slow  # a kill at each of a command's steps: 30-55 s each (CI runs them)
 @pytest.mark.parametrize("command, old, new", [
     ("pareto", ["--points", "3"], ["--points", "4"]),
     ("sensitivity", ["--seed", "1"], ["--seed", "2"]),

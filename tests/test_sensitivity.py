@@ -439,3 +439,20 @@ def test_shapes_refuse_inputs_their_model_does_not_take(entry):
     study = _shape_study("heel-drop-disc", 1500.0, entry + "\n")
     with pytest.raises(InputError, match=r"heel-drop-disc\.toml: uncertainty\.(alpha_bar|radius)"):
         run_sensitivity(study, SHAPE_DESIGN, method="sobol", samples=64, seed=1)
+
+
+@pytest.mark.parametrize("seed", [0, 5])
+def test_the_bootstrap_intervals_follow_the_seed(seed):
+    """The same seed gives the same Sobol' indices and intervals, whatever numpy's global
+    generator holds: SALib reads seed 0 as "no seed" (``if seed:``), and its bootstrap
+    then drew from the global generator (other intervals at every run of `xphd
+    recommend` and of `sensitivity --seed 0`)."""
+    study = load_study(ROOT / "studies" / "drop-test.toml")
+    design = {"sigma0": 0.1, "thickness": 4e-3, "fibre_diameter": 1e-5}
+    records = []
+    for state in (1, 2):
+        np.random.seed(state)  # a caller's global generator: must not matter
+        records.append(run_sensitivity(study, design, samples=64, seed=seed).record)
+    first, second = (r["outputs"][0]["indices"] for r in records)
+    assert first == second
+    assert any(v["S1_conf"] > 0 for v in first.values())  # intervals were bootstrapped

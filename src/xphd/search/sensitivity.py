@@ -184,9 +184,12 @@ def _analyse(method, dists, x, y, seed):
         if method == "sobol":
             from SALib.analyze import sobol as sobol_analyze
 
+            # SALib reads ``if seed:``, so seed 0 bootstrapped from numpy's unseeded global
+            # generator (other intervals at every run); a Generator is always honoured,
+            # and default_rng(default_rng(s)) is default_rng(s): other seeds keep their bits
             si = sobol_analyze.analyze(problem, y, calc_second_order=True,
                                        num_resamples=RESAMPLES, conf_level=CONF_LEVEL,
-                                       seed=seed)
+                                       seed=np.random.default_rng(seed))
             indices = {n: {k: _float(si[k][j]) for k in ("S1", "S1_conf", "ST", "ST_conf")}
                        for j, n in enumerate(names)}
             s2 = {a: {b: {"S2": _float(si["S2"][i, j]), "S2_conf": _float(si["S2_conf"][i, j])}
