@@ -18,8 +18,7 @@ Rules the pages follow (docs/internals.md, "The documentation is tested"):
 - (e) every output block (a fence without language whose lines start ``$ xphd``) whose
   inputs exist is run, command by command, in one folder holding a copy of ``studies/``
   and the files named above, and prints what the page shows: elapsed times, rates, the
-  first run's compile line, the fit files' hashes and the bootstrap intervals of
-  ``xphd sensitivity``'s index table are normalised, a line ``...``
+  first run's compile line and the fit files' hashes are normalised, a line ``...``
   stands for any lines and a line ending in `` ...`` for its continuation.
 """
 import ast
@@ -430,9 +429,6 @@ def _normalise(text):
     text = re.sub(r"\d[\d,.]*(e[+-]?\d+)? s\b", "<t> s", text)  # elapsed times
     text = re.sub(r"[\d,.]+ points/s", "<n> points/s", text)
     text = re.sub(r"_[0-9a-f]{12}(?=[_.])", "_<hash>", text)
-    # xphd sensitivity's index table: SALib's bootstrap intervals are drawn afresh on
-    # every run (not from --seed), so their last digit varies; the indices do not
-    text = re.sub(r"(\d\.\d{3}) \+- \d\.\d{3}(?![\d%])", r"\1 +- <ci>", text)
     return [x.rstrip() for x in text.rstrip("\n").split("\n")
             if not x.startswith("xphd: first run: compiling")]
 
