@@ -261,7 +261,7 @@ BAD_UNCERTAINTY = [
     ("alpha_bar = { range = [0, 12] }", "uncertainty.alpha_bar: 12 is outside the model's"),
     ("alpha_bar = { normal = [11, 1] }", "uncertainty.alpha_bar: 11 is outside"),
     ('sigma0 = { tolerance = "95 %" }', r"uncertainty.sigma0: \+- 0.95 around .* outside the "
-                                        "model's validated range"),
+                                        "model's verified domain"),
     ("sigma0 = { range = [0.001, 0.1] }", "uncertainty.sigma0: 0.001 is outside"),
     ('velocity = { tolerance = "5 %" }\ndrop_height = { range = [0.9, 1.1] }',
      "uncertainty.drop_height: give velocity or drop_height, not both"),

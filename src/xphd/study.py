@@ -622,7 +622,7 @@ def _parse_scenario(reader, data):
                             required=False, default=0.0)
     lo, hi = MODEL_DOMAIN["alpha_bar"]
     for x in (alpha if isinstance(alpha, tuple) else (alpha,)):
-        reader.in_range("backing.alpha_bar", x, lo, hi, "the model's validated range")
+        reader.in_range("backing.alpha_bar", x, lo, hi, "the model's verified domain")
     out["alpha_bar"] = alpha
     out["anvil_radius"] = (reader.positive("backing.anvil_radius", backing["anvil_radius"],
                                            "anvil_radius")
@@ -748,8 +748,8 @@ def _parse_box(reader, data):
             low = high = reader.quantity(full, value, key)
         if key == "sigma0":
             lo, hi = MODEL_DOMAIN["sigma0"]
-            reader.in_range(full, low, lo, hi, "the model's validated range")
-            reader.in_range(full, high, lo, hi, "the model's validated range")
+            reader.in_range(full, low, lo, hi, "the model's verified domain")
+            reader.in_range(full, high, lo, hi, "the model's verified domain")
         elif low <= 0:
             reader.fail(full, f"must be > 0, got {low:g}")
         box[key] = (low, high)
@@ -907,7 +907,7 @@ def _parse_sweep(reader, data, box):
                 reader.fail(full, "has repeated values")
             if key == "sigma0":
                 for p in pts:
-                    reader.in_range(full, p, *MODEL_DOMAIN["sigma0"], "the model's validated range")
+                    reader.in_range(full, p, *MODEL_DOMAIN["sigma0"], "the model's verified domain")
             elif pts[0] <= 0:
                 reader.fail(full, f"values must be > 0, got {pts[0]:g}")
             out[key] = tuple(pts)
@@ -991,8 +991,8 @@ def _parse_robustness(reader, data, scenario, box, load_cases=()):
         else:
             low, high = default_fn(base)
         if key == "alpha_bar":
-            reader.in_range(full, low, *MODEL_DOMAIN["alpha_bar"], "the model's validated range")
-            reader.in_range(full, high, *MODEL_DOMAIN["alpha_bar"], "the model's validated range")
+            reader.in_range(full, low, *MODEL_DOMAIN["alpha_bar"], "the model's verified domain")
+            reader.in_range(full, high, *MODEL_DOMAIN["alpha_bar"], "the model's verified domain")
         elif low <= 0:
             reader.fail(full, f"must be > 0, got {low:g}")
         out[key] = (low, high)
@@ -1036,7 +1036,7 @@ def check_uncertain_reference(entry, reference, what, path=None):
     low, high = uncertain_support(entry, reference)
     if low < lo or high > hi:
         reader.fail(entry.key, f"+- {entry.values[0]:.3g} around {what} {reference:g} reaches "
-                               f"[{low:.6g}, {high:.6g}], outside the model's validated range "
+                               f"[{low:.6g}, {high:.6g}], outside the model's verified domain "
                                f"[{lo:g}, {hi:g}]")
 
 
@@ -1089,7 +1089,7 @@ def _parse_uncertainty(reader, data, scenario, box, robustness):
                 reader.fail(key, f"a normal's sd must be > 0, got {value[1]!r}")
             if bounded:
                 reader.in_range(key, a, *MODEL_DOMAIN[bounded], "(the mean) the model's "
-                                                                "validated range")
+                                                                "verified domain")
             elif not a > 0:
                 reader.fail(key, f"the mean must be > 0, got {value[0]!r}")
         else:
@@ -1097,8 +1097,8 @@ def _parse_uncertainty(reader, data, scenario, box, robustness):
                 reader.fail(key, f"an empty or inverted range [{a:g}, {b:g}]")
             if bounded:
                 for x in (a, b):
-                    reader.in_range(key, x, *MODEL_DOMAIN[bounded], "the model's validated "
-                                                                    "range")
+                    reader.in_range(key, x, *MODEL_DOMAIN[bounded], "the model's verified "
+                                                                    "domain")
             if kind == "log_range" and not a > 0 or not bounded and not a > 0:
                 reader.fail(key, f"must be > 0, got {a:g}")
         out.append(Uncertain(name, kind, (a, b)))
@@ -1273,7 +1273,7 @@ def _parse_load_cases(reader, tables, scenario):
         if "alpha_bar" in table:
             alpha = reader.quantity(f"{where}.alpha_bar", table["alpha_bar"], "alpha_bar")
             reader.in_range(f"{where}.alpha_bar", alpha, *MODEL_DOMAIN["alpha_bar"],
-                            "the model's validated range")
+                            "the model's verified domain")
             overrides["alpha_bar"] = alpha
         kwargs = {**base, **overrides}
         anvil = _parse_anvil(reader, where, table, kwargs, scenario.get("shape"), name)

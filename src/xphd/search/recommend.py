@@ -176,7 +176,7 @@ def relaxation_gains(study, params, value, *, fraction=0.1):
     """Active bounds and constraints at the optimum and what relaxing each would gain.
 
     A bound is relaxed by ``fraction`` of its range (of the log range for fibre
-    diameter), within the model's validated domain; a constraint limit by
+    diameter), within the model's verified domain; a constraint limit by
     ``fraction`` of itself.  Returns a list of dicts.
     """
     rows = []
