@@ -7,7 +7,12 @@ STUDY ?= studies/drop-test.toml
 # CI (CI=true) also runs the slow cross-checks; locally `make test-all` does.
 PYTEST_ARGS := $(if $(CI),-m "slow or not slow",)
 
-.PHONY: test test-all demo bench clean
+# The fast tier (model, solver, study, design, catalogue, architecture): under a minute.
+CHECK_TESTS := tests/test_model.py tests/test_impact.py tests/test_reference.py \
+	tests/test_pressure.py tests/test_stamp.py tests/test_study.py tests/test_design.py \
+	tests/test_catalogue.py tests/test_architecture.py
+
+.PHONY: test test-all check demo bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -19,6 +24,9 @@ $(STAMP): pyproject.toml | $(BIN)/python
 
 test: $(STAMP)
 	$(BIN)/python -m pytest $(PYTEST_ARGS)
+
+check: $(STAMP)
+	$(BIN)/python -m pytest -q $(CHECK_TESTS)
 
 test-all: $(STAMP)
 	$(BIN)/python -m pytest -m "slow or not slow"

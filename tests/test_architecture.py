@@ -20,7 +20,7 @@ SOURCE = Path(__file__).resolve().parent.parent / "src" / "xphd"
 ROOMS = {
     "base": {"errors", "quantities", "domain", "liquids", "standards", "validity",
              "filelock", "interrupt", "catalogue", "journal"},
-    "study": {"study", "shapes", "templates"},
+    "study": {"study", "shapes", "templates", "measurements"},
     "solver": "package",
     "design": {"design"},
     "search": "package",
