@@ -8,6 +8,7 @@ The rooms ``solver``, ``search``, ``store`` and ``report`` are the packages of t
 names; the others are top-level modules.
 """
 import ast
+import math
 from pathlib import Path
 
 import pytest
@@ -216,26 +217,52 @@ def test_the_package_is_typed():
 
 
 def test_one_table_of_quantities():
-    """Every output, input, sweep variable and study key takes its unit from
-    quantities.QUANTITIES, and every unit there is one pint reads."""
+    """Every output has a unit in quantities.QUANTITIES, every unit there is one pint reads,
+    and the units agree with the physics that relates the quantities (checked with pint on
+    one evaluated design, not by comparing the table with the views built from it)."""
     from dataclasses import fields
 
-    from xphd.design import DESIGN_UNITS, OUTPUT_UNITS, DesignResult
+    import xphd
+    from xphd.design import OUTPUT_UNITS, DesignResult
     from xphd.quantities import QUANTITIES, unit_registry
-    from xphd.store.sweep import COORD_UNITS, STROKE_MAXIMA_VARIABLES, SWEEP_VARIABLES
     from xphd.study import CONSTRAINTS, OBJECTIVES
 
     assert [f.name for f in fields(DesignResult)] == list(OUTPUT_UNITS)
-    for table in (DESIGN_UNITS, OUTPUT_UNITS, COORD_UNITS, SWEEP_VARIABLES,
-                  STROKE_MAXIMA_VARIABLES):
-        assert all(QUANTITIES[k].unit == u for k, u in table.items())
     assert all(field in QUANTITIES for field, _ in CONSTRAINTS.values())
-    assert all(QUANTITIES[field].unit == unit for field, unit in OBJECTIVES.values())
+    assert all(field in QUANTITIES for field, _ in OBJECTIVES.values())
     ureg = unit_registry()
     for name, q in QUANTITIES.items():
         if q.unit != "ln(N)":
             assert ureg.Quantity(1, q.unit).to_base_units().magnitude == 1.0, name
         assert q.description, name
+
+    inputs = dict(sigma0=0.1, thickness=4e-3, fibre_diameter=1e-5, mass=0.264, radius=0.02,
+                  velocity=4.43, viscosity=1e-3, kozeny_k=7.5, alpha_bar=0.5)
+    r = xphd.evaluate_design(**inputs)
+
+    def q(name, value=None):
+        return ureg.Quantity(float(getattr(r, name) if value is None else value),
+                             QUANTITIES[name].unit)
+
+    def given(name):
+        return ureg.Quantity(inputs[name], QUANTITIES[name].unit)
+
+    def same(a, b):  # the same dimension, and the same value to rounding
+        assert a.dimensionality == b.dimensionality, (a, b)
+        assert math.isclose(a.to_base_units().magnitude, b.to_base_units().magnitude,
+                            rel_tol=1e-12), (a, b)
+
+    same(q("peak_acceleration") * given("mass"), q("peak_force"))  # Newton's second law
+    same(given("thickness") - q("final_thickness"), q("stroke"))
+    same(q("h_final") * given("thickness"), q("final_thickness"))
+    same(q("permeability_d"), given("fibre_diameter") ** 2 / (16 * given("kozeny_k")))
+    same(q("mass_bar") * given("viscosity") * given("radius") ** 2 * given("thickness") ** 2,
+         given("mass") * q("permeability_d") * given("velocity"))
+    assert q("peak_mean_pressure").dimensionality == (
+        q("peak_force") / given("radius") ** 2).dimensionality
+    assert q("areal_mass").dimensionality == (
+        ureg.Quantity(1, QUANTITIES["fibre_density"].unit) * given("thickness")).dimensionality
+    assert q("efficiency").dimensionless and q("final_porosity").dimensionless
 
 
 def test_the_facade_names_stay_functions():
