@@ -283,11 +283,12 @@ def test_the_solvers_implement_the_catalogue_laws():
     from xphd.catalogue import law_named, permeability_laws
     from xphd.solver import _reference
 
-    assert tuple(_reference.LAWS) == permeability_laws()
     for name in permeability_laws():
         law = law_named(name)
-        assert _reference.LAWS[name] is law
+        assert _reference.implemented(law) is law
         assert _reference._pole_order(law.code) == law.pole_order
+    for name, law in _reference.LAWS.items():
+        assert law is law_named(name)
 
 
 #: Names that the catalogue declares once (issue 25): a law's, a shape's, an output's.

@@ -194,3 +194,31 @@ def test_the_nomenclature_page_is_the_table_of_quantities():
     for name in catalogue.permeability_laws() + catalogue.shape_names() + tuple(
             catalogue.INJURY_CRITERIA):
         assert f"`{name}`" in page, name
+
+
+def test_a_new_law_cannot_claim_what_only_the_default_law_has():
+    """Only Kozeny-Carman reaches the fast kernels, every command and every shape; a new
+    record that claims them is refused at registration (else it would be solved as
+    Kozeny-Carman where those paths take no law)."""
+    from dataclasses import replace
+
+    for claim in (dict(fast=True), dict(commands=None), dict(shapes=None)):
+        with pytest.raises(ValueError, match="declare the commands and shapes"):
+            catalogue.register_law(replace(TOY, name="greedy", **claim))
+    assert "greedy" not in catalogue.permeability_laws()
+
+
+def test_a_law_without_its_solver_branch_is_refused_not_solved_as_another(tmp_path):
+    """A record whose code the reference solver has no branch for (or whose pole order is
+    not the branch's) is refused in one line, never solved with Davies's or
+    Kozeny-Carman's branch."""
+    from dataclasses import replace
+
+    for record in (replace(TOY, name="no-branch", code=7),
+                   replace(TOY, name="wrong-pole", pole_order=0)):
+        catalogue.register_law(record)
+        try:
+            with pytest.raises(xphd.InputError, match="has no branch"):
+                xphd.evaluate_design(**DESIGN, kozeny_k=7.5, permeability=record.name)
+        finally:
+            catalogue.unregister_law(record.name)

@@ -349,7 +349,10 @@ def evaluate_design(*, sigma0, thickness, fibre_diameter, mass, radius=None, vel
             why = _has_inertia(forchheimer, None) and refusal(FORCHHEIMER, shape=shape.shape)
             if why:
                 raise InputError(f"forchheimer = {forchheimer!r}: {why}")
-            why = refusal(_law(permeability, None), shape=shape.shape)  # an unknown: there
+            law = _law(permeability, None)  # an unknown law is refused there
+            why = refusal(law, shape=shape.shape) or (
+                law.name != _DEFAULT_LAW and f"the {shape.shape} is solved with "
+                f"{law_named(_DEFAULT_LAW).label} only")  # its solver takes no other law
             if why:
                 raise InputError(f"permeability = {permeability!r}: {why}")
             return _evaluate_shape(

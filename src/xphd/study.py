@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from .catalogue.design import DESIGN
+from .catalogue.laws import PERMEABILITY_LAWS  # noqa: F401  (importable here until 0.4)
 from .catalogue.groups import permeability_scale
 from .catalogue import (DEFAULT_LAW, FORCHHEIMER, INJURY_CRITERIA, SPHERE, STANDARD_GRAVITY,
                         law_named, permeability_laws, refusal, shape_named)
@@ -1685,7 +1686,7 @@ def parse_study(text: str, path: str | os.PathLike = "<study>") -> Study:
         if why:
             reader.fail("layer.permeability", why)
         _check_law(reader, law, data, constraints, objectives, file_data)
-    if law.scale_kozeny_k is not None:
+    if law.scale_kozeny_k is not None and scenario["shape"] is None:
         scaled, scaled_robustness, scaled_cases = _law_scale(law, scenario, robustness,
                                                              load_cases)
         _check_mass_bar(reader, scaled, box, sweep, scaled_robustness, scaled_cases,

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 # numba-free: study files use davies_kozeny_k
 from .catalogue import DEFAULT_LAW, SPHERE, law_named
+from .catalogue.laws import DAVIES as _DAVIES
 from .catalogue.shapes import NOT_APPLICABLE, SHAPE_BREAKS
 from .domain import BOTTOM_OUT_PERCENT, BOTTOM_OUT_POROSITY
 
@@ -126,6 +127,10 @@ def _number(value):
         return value
     return "nan" if math.isnan(value) else ("inf" if value > 0 else "-inf")
 
+
+#: The least initial porosity Davies's correlation is taken on (the catalogue's record;
+#: importable here until 0.4).
+DAVIES_MIN_POROSITY = _DAVIES.min_porosity
 
 #: NOT_APPLICABLE (diagnostics that do not apply to a shape: code -> why) and SHAPE_BREAKS
 #: (what breaks past a limit for a shape, where the sphere's sentence would name the ball)

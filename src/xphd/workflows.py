@@ -5,7 +5,8 @@ one atomic writer and output sets of :mod:`xphd.filelock`.
 The search room computes records (and opens no file for writing); the report room draws
 figures and renders markdown and CSV; the store room writes datasets.  Where a file must
 be written while a search holds its folder's lock (best.json, the Pareto set), the writer
-reaches the search as an argument (``save=``), from here.  The command line and
+reaches the search as an argument (``save=``), from here; a search called without it
+writes nothing but its optuna storage (the Pareto search's artifacts are optuna's).  The command line and
 ``xphd.run_study`` / ``xphd.recommend`` / ``xphd.run_pareto`` call these.
 """
 from __future__ import annotations

@@ -48,11 +48,14 @@ class PermeabilityLaw:
     porosity_source : str
         Where ``min_porosity`` comes from.
     commands : tuple of str or None
-        The commands that solve it; None: every command.
+        The commands that solve it; None: every command (the default law's only: a new
+        law starts with run and sweep, the commands that pass the law to the solver).
     shapes : tuple of str or None
-        The impactor shapes it is solved for; None: every shape.
+        The impactor shapes it is solved for; None: every shape (the default law's only:
+        the disc, strip and cylinder solve Kozeny-Carman's law).
     fast : bool
-        Whether the fast kernels solve it (they alone compute the HIC and time histories).
+        Whether the fast kernels solve it (they alone compute the HIC and time
+        histories); only the default law's are.
     solved_by : str
         The solver, as refusals name it.
     """
@@ -68,10 +71,10 @@ class PermeabilityLaw:
     scale_kozeny_k: float | None = None
     min_porosity: float | None = None
     porosity_source: str = ""
-    commands: tuple | None = None
-    shapes: tuple | None = None
-    fast: bool = True
-    solved_by: str = "the fast kernels"
+    commands: tuple | None = ("run", "sweep")
+    shapes: tuple | None = (SPHERE.name,)
+    fast: bool = False
+    solved_by: str = "the reference solver"
 
 
 @dataclass(frozen=True)
@@ -98,6 +101,11 @@ def register_law(law):
     be new; the physics is the solver's branch of ``law.code``."""
     if law.name in _LAWS:
         raise ValueError(f"permeability law {law.name!r} is declared already")
+    if _LAWS and (law.fast or law.commands is None or law.shapes is None):
+        # only the default law reaches the fast kernels, the shapes and every command
+        raise ValueError(f"permeability law {law.name!r}: only {next(iter(_LAWS))!r} is solved by "
+                         "the fast kernels, for every shape and command; declare the "
+                         "commands and shapes its solver takes")
     _LAWS[law.name] = law
     return law
 
@@ -112,7 +120,8 @@ def unregister_law(name):
 KOZENY_CARMAN = register_law(PermeabilityLaw(
     "kozeny-carman", 0, "D = d_f^2 / (16 k)", 1,
     "Kozeny-Carman, eq. (6) of the paper: phi = d_f^2 (1 - sigma)^3 / (16 k sigma^2)",
-    label="Kozeny-Carman's law (eq. 6)", short="Kozeny-Carman"))
+    label="Kozeny-Carman's law (eq. 6)", short="Kozeny-Carman",
+    commands=None, shapes=None, fast=True, solved_by="the fast kernels"))
 DAVIES = register_law(PermeabilityLaw(
     "davies", 1, "D = d_f^2 / 64", 0,
     "Davies, Proc. Instn Mech. Engrs 1B (1952) 185: "

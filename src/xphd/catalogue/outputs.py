@@ -1,7 +1,6 @@
 """The outputs beyond the model's own (injury criteria), each declared once."""
 from dataclasses import dataclass
 
-from .shapes import SPHERE
 
 __all__ = ["InjuryCriterion", "INJURY_CRITERIA", "HIC15", "HIC36", "criterion_named",
            "hic_name"]
@@ -21,18 +20,12 @@ class InjuryCriterion:
         The longest time window of the HIC's integral [s].
     source : str
         Where the window comes from.
-    fast_only : bool
-        Whether only the fast Darcy kernels compute it (time histories).
-    shapes : tuple of str
-        The impactor shapes it is computed for.
     """
 
     name: str
     label: str
     window: float
     source: str
-    fast_only: bool = True
-    shapes: tuple = (SPHERE.name,)
 
 
 HIC15 = InjuryCriterion("hic15", "HIC15", 0.015,

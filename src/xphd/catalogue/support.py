@@ -13,6 +13,8 @@ __all__ = ["refusal", "commands_phrase"]
 def commands_phrase(commands):
     """"xphd run and sweep" of ("run", "sweep")."""
     names = list(commands)
+    if not names:
+        return "no command"
     return "xphd " + (names[0] if len(names) == 1 else
                       ", ".join(names[:-1]) + " and " + names[-1])
 
@@ -55,7 +57,8 @@ def refusal(feature, *, command=None, shape=None, output=None, preset=False):
             return None
         takes = "Darcy's law" if is_drag else default.name
         label = feature.short if is_drag else feature.label
-        return f"{label} is solved for the sphere only; a {shape} takes {takes}"
+        where = " and ".join(f"the {s}" for s in feature.shapes) or "no shape"
+        return f"{label} is solved for {where} only; a {shape} takes {takes}"
     if output is not None:
         text = f"{_setting(feature)} is solved by {feature.solved_by}, which does not " \
                f"compute {output}"

@@ -32,6 +32,8 @@ from ..errors import DomainError
 from ..measurements import (MEASURABLE, DropTest, FitError, check_uncertainty, max_tests,
                             parse_confidence, parse_measurement, read_measurements, refuse,
                             too_many_tests)
+from ..measurements import (  # noqa: F401  (importable here until 0.4)
+    MAX_BYTES_PER_ROW, MEASUREMENT_COLUMNS, MODEL_RUN_SECONDS, RUNS_PER_TEST)
 from ..study import DESIGN_VARIABLES
 
 __all__ = ["fit_backing", "fit_tests", "DropTest", "read_measurements", "parse_measurement",

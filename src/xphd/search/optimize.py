@@ -664,7 +664,8 @@ def run_study(study: Study, *, out_dir: str | os.PathLike, trials: int | None = 
     fixed evaluates that design (source "fixed").  Ctrl-C (or SIGTERM) stops after
     the batch in hand: nothing is left RUNNING, the record is saved from the
     finished trials, then KeyboardInterrupt is raised.  ``save(out_dir, record)`` writes
-    best.json, under the folder's lock (:func:`xphd.workflows.run_study` passes it);
+    best.json, under the folder's lock while a search runs (a fixed design takes no lock;
+    :func:`xphd.workflows.run_study` passes it);
     without it nothing is written but the optuna storage.
     """
     study.require_single_objective("run")  # two objectives: xphd pareto

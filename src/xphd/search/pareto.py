@@ -938,8 +938,8 @@ PARETO_FILES = ("pareto.csv", "pareto.png", "pareto.json")
 def run_pareto(study, *, out_dir, points=DEFAULT_POINTS, trials=None, storage_url=None,
                save=None):
     """Compute the exact front, store it with a constrained NSGA-II search as a
-    two-objective optuna study, write DIR/pareto.csv, pareto.json and, given ``figure``,
-    pareto.png.
+    two-objective optuna study (its artifacts, the set's files, in DIR/artifacts through
+    optuna's artifact store), and hand pareto.csv, pareto.png and pareto.json to ``save``.
 
     Parameters
     ----------

@@ -47,7 +47,7 @@ import numpy as np
 from . import _environment  # noqa: F401  (before Numba: its settings checked)
 from numba import njit
 
-from ..catalogue import PermeabilityLaw, law_named, permeability_laws
+from ..catalogue import PermeabilityLaw, law_named
 from ..catalogue import laws as _laws
 
 __all__ = ["PermeabilityLaw", "LAWS", "KOZENY_CARMAN", "DAVIES", "law_named",
@@ -61,8 +61,21 @@ DAVIES = _laws.DAVIES.code
 
 
 #: The laws are declared in the catalogue (xphd.catalogue.laws: name, code, scale, pole
-#: order, source); this solver implements each law's code.  ``LAWS`` is a view of it.
-LAWS = {name: law_named(name) for name in permeability_laws()}
+#: order, source); this solver implements each law's code.  ``LAWS`` is a view of the
+#: shipped laws (a law a caller registers later is the catalogue's, not in it).
+LAWS = {law.name: law for law in (_laws.KOZENY_CARMAN, _laws.DAVIES)}
+#: The law codes this solver has a branch for, with each branch's pole order: a record
+#: whose code has no branch (or another pole order) is refused, never solved as another.
+BRANCHES = {KOZENY_CARMAN: 1, DAVIES: 0}
+
+
+def implemented(law):
+    """``law`` (a catalogue record) if this solver has its branch; ValueError otherwise."""
+    if BRANCHES.get(law.code) != law.pole_order:
+        raise ValueError(f"permeability = {law.name!r}: the reference solver has no branch "
+                         f"for code {law.code} with pole order {law.pole_order} "
+                         "(solver/_reference.py: one branch per law)")
+    return law
 
 
 # --- the model interface: one branch per law ----------------------------------------
@@ -484,7 +497,7 @@ def solve_arrays(law, sigma0, alpha_bar, mass_bar):
         Five arrays: h_final, log_gap_final, h_peak, force_peak, log_force_peak [-].
     """
     outs = [np.empty(sigma0.size) for _ in Solution._fields]
-    _solve_many(law.code, sigma0, alpha_bar, mass_bar, *outs)
+    _solve_many(implemented(law).code, sigma0, alpha_bar, mass_bar, *outs)
     return Solution(*outs)
 
 
@@ -510,7 +523,7 @@ def stroke_maxima_arrays(law, sigma0, alpha_bar, mass_bar):
         (as :func:`xphd.solver.impact.log_max_edge_flux_bar`) [-].
     """
     outs = [np.empty(sigma0.size) for _ in StrokeMaxima._fields]
-    _stroke_maxima_many(law.code, sigma0, alpha_bar, mass_bar, *outs)
+    _stroke_maxima_many(implemented(law).code, sigma0, alpha_bar, mass_bar, *outs)
     return StrokeMaxima(*outs)
 
 
@@ -518,6 +531,6 @@ def permeability_over_scale(law, sigma):
     """Phi(sigma) = phi / D of the law at solid fraction ``sigma`` [-]: Kozeny-Carman
     (1 - sigma)^3 / sigma^2 (eq. 6), Davies 1 / (sigma^1.5 (1 + 56 sigma^3))."""
     sigma = np.asarray(sigma, dtype=float)
-    if law.code == KOZENY_CARMAN:
+    if implemented(law).code == KOZENY_CARMAN:
         return (1.0 - sigma) ** 3 / (sigma * sigma)
     return 1.0 / (sigma ** 1.5 * (1.0 + 56.0 * sigma ** 3))

@@ -168,7 +168,7 @@ def _solve_reference(sigma0, alpha_bar, mass_bar, method, permeability):
         raise InputError(f"method = {method!r} is not a solver; expected one of "
                          + ", ".join(METHODS))
     try:
-        law = _reference.law_named(permeability)
+        law = _reference.implemented(_reference.law_named(permeability))
     except ValueError as exc:
         raise InputError(str(exc)) from None
     if method == "fast":

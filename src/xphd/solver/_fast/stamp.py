@@ -32,9 +32,13 @@ STAMP_NAME = "xphd-fast.stamp"
 
 
 def sources(folder=PACKAGE):
-    """The files whose change can leave a stale cached kernel: the package's modules and
-    the reference kernels that forchheimer.py calls."""
-    return sorted(Path(folder).glob("*.py")) + [Path(folder).parent / "_reference.py"]
+    """The files whose change can leave a stale cached kernel: the package's modules, the
+    reference kernels that forchheimer.py calls, and the catalogue's constants and laws,
+    whose values (standard gravity, the laws' codes) the kernels freeze as globals."""
+    catalogue = Path(folder).parent.parent / "catalogue"
+    return sorted(Path(folder).glob("*.py")) + [Path(folder).parent / "_reference.py",
+                                                catalogue / "constants.py",
+                                                catalogue / "laws.py"]
 
 
 def source_hash(files):
