@@ -190,6 +190,8 @@ def test_the_nomenclature_page_is_the_table_of_quantities():
         encoding="utf-8")
     begin, end = "<!-- nomenclature:begin -->\n", "<!-- nomenclature:end -->"
     assert page[page.index(begin) + len(begin):page.index(end)] == nomenclature_table()
+    begin, end = "<!-- laws:begin -->\n", "<!-- laws:end -->"
+    assert page[page.index(begin) + len(begin):page.index(end)] == catalogue_laws.laws_table()
     assert all(q.symbol and q.unit for q in QUANTITIES.values())
     for name in catalogue.permeability_laws() + catalogue.shape_names() + tuple(
             catalogue.INJURY_CRITERIA):

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from .shapes import SPHERE
 
 __all__ = ["PermeabilityLaw", "DragLaw", "PERMEABILITY_LAWS", "DEFAULT_LAW", "law_named",
-           "register_law", "FORCHHEIMER"]
+           "register_law", "FORCHHEIMER", "laws_table"]
 
 
 @dataclass(frozen=True)
@@ -163,3 +163,13 @@ def law_named(name):
     except (KeyError, TypeError):
         raise ValueError(f"permeability = {name!r} is not a known law; expected one of "
                          + ", ".join(_LAWS)) from None
+
+
+def laws_table():
+    """The declared permeability laws as the markdown table of docs/nomenclature.md (name,
+    label, scale D, source)."""
+    rows = ["| permeability law (`[layer] permeability`) | label | scale D | source |",
+            "|---|---|---|---|"]
+    rows += [f"| `{law.name}` | {law.label} | {law.scale} | {law.source} |"
+             for law in _LAWS.values()]
+    return "\n".join(rows) + "\n"
