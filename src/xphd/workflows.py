@@ -6,11 +6,12 @@ The search room computes records (and opens no file for writing); the report roo
 figures and renders markdown and CSV; the store room writes datasets.  Where a file must
 be written while a search holds its folder's lock (best.json, the Pareto set), the writer
 reaches the search as an argument (``save=``), from here; a search called without it
-writes nothing but its optuna storage (the Pareto search's artifacts are optuna's).  The command line and
-``xphd.run_study`` / ``xphd.recommend`` / ``xphd.run_pareto`` call these.
+writes nothing but its optuna storage (the Pareto search's artifacts are optuna's).  The
+command line and ``xphd.run_study`` / ``xphd.recommend`` / ``xphd.run_pareto`` call these.
 """
 from __future__ import annotations
 
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 from .filelock import output_set, refuse_foreign, write_json_atomic, write_text_atomic
@@ -37,8 +38,6 @@ PASS_PROBABILITY_FIGURE = "pass_probability.png"
 
 def save_best(out_dir: str | os.PathLike, record: dict) -> None:
     """best.json: a run's record (atomically, never over a file xphd did not write)."""
-    from pathlib import Path
-
     write_json_atomic(Path(out_dir) / "best.json", record)
 
 
@@ -46,8 +45,6 @@ def run_study(study: Study, *, out_dir: str | os.PathLike, **options) -> dict:
     """:func:`xphd.search.optimize.run_study`, written as best.json, and for a study with
     ``min_pass_probability`` the distribution of its governing quantity with the limit,
     pass_probability.png; return the record."""
-    from pathlib import Path
-
     figure = Path(out_dir) / PASS_PROBABILITY_FIGURE
     if study.min_pass_probability is not None:
         refuse_foreign([figure])  # a file of yours there: before any work
@@ -121,8 +118,6 @@ def write_fit(out_dir: str | os.PathLike, stem: str, result: dict) -> str:
     """``<stem>_profile.png`` and ``<stem>.json`` of a fit (:func:`xphd.search.fit.fit_tests`)
     as one output set (a kill leaves the old pair or the new one); return the figure's
     name."""
-    from pathlib import Path
-
     out_dir = Path(out_dir)
     figure_name, record_name = fit_file_names(stem)
     with output_set(out_dir, stem, (figure_name, record_name)):
@@ -136,8 +131,6 @@ def write_sensitivity(out_dir: str | os.PathLike, run: SensitivityRun,
     """sensitivity.png (where the first output has indices), sensitivity.nc and, last,
     sensitivity.json of a :class:`xphd.search.sensitivity.SensitivityRun`, as one output
     set (a kill leaves the old set or this one); return the file names."""
-    from pathlib import Path
-
     out_dir = Path(out_dir)
     names = []
     first = run.record["outputs"][0]

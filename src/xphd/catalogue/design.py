@@ -59,8 +59,8 @@ def unit_position(name, low, high, x):
 
 def from_unit_position(name, low, high, z):
     """Inverse of :func:`unit_position` (unclamped; ``z`` a float or an array)."""
-    if log_scaled(name):
-        return np.exp(math.log(low) + z * (math.log(high) - math.log(low))) \
-            if isinstance(z, np.ndarray) else math.exp(math.log(low) + z * (
-                math.log(high) - math.log(low)))
-    return low + z * (high - low)
+    if not log_scaled(name):
+        return low + z * (high - low)
+    exponent = math.log(low) + z * (math.log(high) - math.log(low))
+    # libm's exp for one value, numpy's for an array: each the bits its caller had before
+    return np.exp(exponent) if isinstance(z, np.ndarray) else math.exp(exponent)

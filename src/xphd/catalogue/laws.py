@@ -103,7 +103,7 @@ def register_law(law):
         raise ValueError(f"permeability law {law.name!r} is declared already")
     if _LAWS and (law.fast or law.commands is None or law.shapes is None):
         # only the default law reaches the fast kernels, the shapes and every command
-        raise ValueError(f"permeability law {law.name!r}: only {next(iter(_LAWS))!r} is solved by "
+        raise ValueError(f"permeability law {law.name!r}: only {DEFAULT_LAW!r} is solved by "
                          "the fast kernels, for every shape and command; declare the "
                          "commands and shapes its solver takes")
     _LAWS[law.name] = law
@@ -122,6 +122,8 @@ KOZENY_CARMAN = register_law(PermeabilityLaw(
     "Kozeny-Carman, eq. (6) of the paper: phi = d_f^2 (1 - sigma)^3 / (16 k sigma^2)",
     label="Kozeny-Carman's law (eq. 6)", short="Kozeny-Carman",
     commands=None, shapes=None, fast=True, solved_by="the fast kernels"))
+#: The default law, the paper's (study files without ``[layer] permeability``).
+DEFAULT_LAW = KOZENY_CARMAN.name
 DAVIES = register_law(PermeabilityLaw(
     "davies", 1, "D = d_f^2 / 64", 0,
     "Davies, Proc. Instn Mech. Engrs 1B (1952) 185: "
@@ -136,8 +138,6 @@ DAVIES = register_law(PermeabilityLaw(
     commands=("run", "sweep"), shapes=(SPHERE.name,), fast=False,
     solved_by="the reference solver"))
 
-#: The default law, the paper's (study files without ``[layer] permeability``).
-DEFAULT_LAW = KOZENY_CARMAN.name
 #: Darcy-Forchheimer drag, ``[layer] forchheimer = C_F`` (docs/forchheimer.md).
 FORCHHEIMER = DragLaw(
     "forchheimer", "Darcy-Forchheimer drag",
